@@ -1,0 +1,102 @@
+"""The env's typed config: one dataclass section per part, loaded strictly from YAML."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from lim2n.config import ConfigError, from_dict, load_config, to_dict
+from lim2n.envs.lidar import LidarConfig
+from lim2n.envs.robot import RobotConfig
+from lim2n.envs.world import WorldConfig
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """CrowdNav-style reward (Chen et al.), every term reported in ``info["reward_terms"]``."""
+
+    success: float = 10.0
+    """Paid once on reaching the goal."""
+    collision: float = -10.0
+    """Paid once on touching an obstacle (the episode ends)."""
+    progress: float = 1.0
+    """Per metre of distance to the task goal g^t gained in a step."""
+    step: float = -0.01
+    """Paid every step, so that dawdling costs."""
+    timeout: float = 0.0
+    """Paid once when the step limit ends the episode."""
+
+
+@dataclass(frozen=True)
+class ObservationConfig:
+    """Which observation types make up the observation, in order, with their params."""
+
+    types: dict[str, dict[str, Any]] = field(
+        default_factory=lambda: {"scan": {}, "goal": {}, "velocity": {}}
+    )
+    """Type name -> params, e.g. ``{scan: {sectors: 90}, goal: {}, velocity: {}}``."""
+    flatten: bool = False
+    """Concatenate the parts into one Box (for an MLP) instead of a Dict space."""
+
+    def __post_init__(self) -> None:
+        from lim2n.envs.observation import parse_params
+
+        for name, params in self.types.items():
+            parse_params(name, params)
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """How ``render()`` draws a frame."""
+
+    pixels_per_metre: float = 50.0
+    ray_stride: int = 6
+    """Draw every n-th beam."""
+    trail: bool = True
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines a ``lim2n/Nav-v0`` world and task."""
+
+    dt: float = 0.1
+    """Control period in s."""
+    max_steps: int = 500
+    """Steps before the episode is truncated."""
+    goal_tolerance: float = 0.3
+    """Distance in m from the robot centre to the goal that counts as reached."""
+    randomize_obstacles: bool = True
+    """Place the random squares and segments each episode (off: the static map only)."""
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    lidar: LidarConfig = field(default_factory=LidarConfig)
+    world: WorldConfig = field(default_factory=WorldConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    observation: ObservationConfig = field(default_factory=ObservationConfig)
+    render: RenderConfig = field(default_factory=RenderConfig)
+
+    def __post_init__(self) -> None:
+        if self.dt <= 0:
+            raise ValueError(f"dt must be > 0 s, got {self.dt}")
+        if self.max_steps < 1:
+            raise ValueError(f"max_steps must be >= 1, got {self.max_steps}")
+        if self.goal_tolerance <= 0:
+            raise ValueError(f"goal_tolerance must be > 0 m, got {self.goal_tolerance}")
+
+    @classmethod
+    def load(cls, source: EnvConfig | dict[str, Any] | str | Path | None) -> EnvConfig:
+        """An EnvConfig from itself, a dict, a YAML path, or None (the defaults)."""
+        if source is None:
+            return cls()
+        if isinstance(source, cls):
+            return source
+        if isinstance(source, dict):
+            return from_dict(cls, source)
+        if isinstance(source, str | Path):
+            return load_config(cls, source)
+        raise ConfigError(f"config must be an EnvConfig, a dict or a YAML path, got {source!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data, YAML-safe, that :meth:`load` turns back into this config."""
+        out: dict[str, Any] = to_dict(self)
+        return out

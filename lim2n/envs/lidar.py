@@ -1,0 +1,335 @@
+"""Simulated 2D laser scanner: exact ray casting against segments and circles, compiled.
+
+Beam convention (the one ROS ``sensor_msgs/LaserScan`` uses with ``angle_min = -pi``):
+beam ``i`` points at ``theta + angle_min + i * angle_increment`` in the map frame,
+counter-clockwise, so for a 360° scanner with 360 beams beam 180 looks straight ahead
+and beam 0 straight behind. A beam that hits nothing returns ``range_max``; a hit closer
+than ``range_min`` is reported as ``range_min`` (a real RPLIDAR reports it as invalid; to a
+policy, "too close to measure" means "very close").
+
+Example:
+    >>> import numpy as np
+    >>> from lim2n.envs.lidar import Lidar, LidarConfig
+    >>> room = np.array([[0, 0, 4, 0], [4, 0, 4, 4], [4, 4, 0, 4], [0, 4, 0, 0]], float)
+    >>> lidar = Lidar(LidarConfig(num_beams=4))
+    >>> lidar.scan((1.0, 2.0, 0.0), room).round(3).tolist()  # behind, right, ahead, left
+    [1.0, 2.0, 3.0, 2.0]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from lim2n.envs.types import Array, FloatArray
+
+EMPTY_SEGMENTS: FloatArray = np.zeros((0, 4), dtype=np.float64)
+EMPTY_CIRCLES: FloatArray = np.zeros((0, 3), dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class LidarConfig:
+    """A 2D laser scanner. Defaults are those of an RPLIDAR A1 (the paper's robot)."""
+
+    num_beams: int = 360
+    """Beams per scan."""
+    fov: float = 2 * math.pi
+    """Field of view in rad, centred on the robot's heading; 2*pi is a full turn."""
+    range_min: float = 0.15
+    """Shortest measurable range in m."""
+    range_max: float = 12.0
+    """Longest range in m; beams that hit nothing return it."""
+    noise_std: float = 0.0
+    """Standard deviation of additive Gaussian range noise on hits, in m."""
+    dropout: float = 0.0
+    """Probability that a beam returns no echo (reported as range_max)."""
+
+    def __post_init__(self) -> None:
+        if self.num_beams < 1:
+            raise ValueError(f"num_beams must be >= 1, got {self.num_beams}")
+        if not 0 < self.fov <= 2 * math.pi + 1e-9:
+            raise ValueError(f"fov must be in (0, 2*pi] rad, got {self.fov}")
+        if not 0 <= self.range_min < self.range_max:
+            raise ValueError(
+                f"need 0 <= range_min < range_max, got {self.range_min} and {self.range_max}"
+            )
+        if self.noise_std < 0:
+            raise ValueError(f"noise_std must be >= 0 m, got {self.noise_std}")
+        if not 0 <= self.dropout < 1:
+            raise ValueError(f"dropout must be a probability in [0, 1), got {self.dropout}")
+
+    @property
+    def angle_increment(self) -> float:
+        """Angle between neighbouring beams in rad."""
+        full = self.fov >= 2 * math.pi - 1e-9
+        # A full turn has no duplicate beam at +pi; a partial fan includes both edges.
+        return self.fov / (self.num_beams if full or self.num_beams == 1 else self.num_beams - 1)
+
+    @property
+    def angle_min(self) -> float:
+        """Angle of beam 0 relative to the heading, in rad."""
+        return -self.fov / 2 if self.num_beams > 1 else 0.0
+
+    def beam_angles(self) -> FloatArray:
+        """Beam angles relative to the heading, in rad, shape (num_beams,)."""
+        return self.angle_min + self.angle_increment * np.arange(self.num_beams, dtype=np.float64)
+
+
+@njit(cache=True, nogil=True)
+def _wrap_2pi(a: float) -> float:
+    tau = 2.0 * math.pi
+    return a - tau * math.floor(a / tau)
+
+
+@njit(cache=True, nogil=True)
+def _cast_fan(
+    ox: float,
+    oy: float,
+    theta: float,
+    angle_min: float,
+    inc: float,
+    full: bool,
+    rel_cos: FloatArray,
+    rel_sin: FloatArray,
+    segments: FloatArray,
+    circles: FloatArray,
+    range_max: float,
+    out: FloatArray,
+) -> None:
+    # Each obstacle is tested only against the beams inside the angle it subtends from the
+    # scanner, so the cost grows with obstacles plus hits, not with obstacles times beams.
+    n = out.shape[0]
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    base = theta + angle_min
+    # A partial fan's beams may sit just below 2*pi after wrapping; test that copy too.
+    n_wrap = 1 if full else 2
+    for i in range(n):
+        out[i] = range_max
+    for j in range(segments.shape[0]):
+        ax = segments[j, 0] - ox
+        ay = segments[j, 1] - oy
+        bx = segments[j, 2] - ox
+        by = segments[j, 3] - oy
+        ex = bx - ax
+        ey = by - ay
+        cross = ax * by - ay * bx
+        if cross == 0.0:
+            continue  # the scanner is on the segment's line: it is seen edge-on
+        pa = math.atan2(ay, ax)
+        span = math.atan2(by, bx) - pa
+        if span > math.pi:
+            span -= 2.0 * math.pi
+        elif span < -math.pi:
+            span += 2.0 * math.pi
+        if span < 0.0:
+            pa += span
+            span = -span
+        rel = _wrap_2pi(pa - base)
+        for w in range(n_wrap):
+            # One beam of margin either side; the exact test below decides.
+            k0 = int(math.ceil((rel - w * 2.0 * math.pi) / inc)) - 1
+            k1 = int(math.floor((rel - w * 2.0 * math.pi + span) / inc)) + 1
+            for k in range(k0, k1 + 1):
+                i = k % n if full else k
+                if i < 0 or i >= n:
+                    continue
+                dx = ct * rel_cos[i] - st * rel_sin[i]
+                dy = st * rel_cos[i] + ct * rel_sin[i]
+                denom = dx * ey - dy * ex
+                if denom == 0.0:
+                    continue
+                t = cross / denom
+                if t < 0.0 or t >= out[i]:
+                    continue
+                u = (ax * dy - ay * dx) / denom
+                if 0.0 <= u <= 1.0:
+                    out[i] = t
+    for k in range(circles.shape[0]):
+        cx = circles[k, 0] - ox
+        cy = circles[k, 1] - oy
+        r = circles[k, 2]
+        d2 = cx * cx + cy * cy
+        c = d2 - r * r
+        if c <= 0.0:
+            for i in range(n):
+                out[i] = 0.0  # the scanner is inside this circle
+            return
+        half = math.asin(r / math.sqrt(d2))
+        rel = _wrap_2pi(math.atan2(cy, cx) - half - base)
+        for w in range(n_wrap):
+            k0 = int(math.ceil((rel - w * 2.0 * math.pi) / inc)) - 1
+            k1 = int(math.floor((rel - w * 2.0 * math.pi + 2.0 * half) / inc)) + 1
+            for kk in range(k0, k1 + 1):
+                i = kk % n if full else kk
+                if i < 0 or i >= n:
+                    continue
+                dx = ct * rel_cos[i] - st * rel_sin[i]
+                dy = st * rel_cos[i] + ct * rel_sin[i]
+                proj = cx * dx + cy * dy
+                disc = proj * proj - c
+                if proj <= 0.0 or disc < 0.0:
+                    continue
+                t = proj - math.sqrt(disc)
+                if t < out[i]:
+                    out[i] = t
+
+
+def _fan_is_full(num_beams: int, angle_increment: float) -> bool:
+    return bool(num_beams * angle_increment >= 2 * math.pi - 1e-9)
+
+
+def cast_rays(
+    origin: tuple[float, float, float],
+    segments: FloatArray = EMPTY_SEGMENTS,
+    circles: FloatArray = EMPTY_CIRCLES,
+    num_beams: int = 360,
+    angle_min: float = -math.pi,
+    angle_increment: float = 2 * math.pi / 360,
+    range_max: float = 12.0,
+    out: FloatArray | None = None,
+) -> FloatArray:
+    """Exact distances along a fan of rays from ``origin`` to the nearest segment or circle.
+
+    Beam ``i`` points at ``theta + angle_min + i * angle_increment``.
+
+    Args:
+        origin: ``(x, y, theta)`` of the scanner in the map frame (m, m, rad).
+        segments: float64 array (m, 4) of ``x0, y0, x1, y1`` in m.
+        circles: float64 array (k, 3) of ``cx, cy, radius`` in m.
+        num_beams, angle_min, angle_increment: the fan (rad).
+        range_max: value returned by beams that hit nothing, in m.
+        out: optional float64 array (num_beams,) to write into.
+
+    Returns:
+        float64 array (num_beams,) of ranges in m, with no noise and no ``range_min``
+        clipping; all zeros when the origin lies inside a circle.
+    """
+    if out is None:
+        out = np.empty(num_beams, dtype=np.float64)
+    rel = angle_min + angle_increment * np.arange(num_beams, dtype=np.float64)
+    _cast_fan(
+        float(origin[0]),
+        float(origin[1]),
+        float(origin[2]),
+        float(angle_min),
+        float(angle_increment),
+        _fan_is_full(num_beams, angle_increment),
+        np.cos(rel),
+        np.sin(rel),
+        np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4),
+        np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3),
+        float(range_max),
+        out,
+    )
+    return out
+
+
+def cast_rays_reference(
+    origin: tuple[float, float, float],
+    segments: FloatArray = EMPTY_SEGMENTS,
+    circles: FloatArray = EMPTY_CIRCLES,
+    num_beams: int = 360,
+    angle_min: float = -math.pi,
+    angle_increment: float = 2 * math.pi / 360,
+    range_max: float = 12.0,
+) -> FloatArray:
+    """The same as :func:`cast_rays`, as plain vectorised numpy (beams x obstacles at once).
+
+    Slower; kept as an independent reference for tests and as the benchmark's peer.
+    """
+    ox, oy, theta = (float(v) for v in origin)
+    a = theta + angle_min + angle_increment * np.arange(num_beams, dtype=np.float64)
+    d = np.stack([np.cos(a), np.sin(a)], axis=1)[:, None, :]  # (n, 1, 2)
+    best = np.full(a.shape[0], float(range_max))
+    seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    if seg.shape[0]:
+        p0 = seg[None, :, 0:2]
+        e = seg[None, :, 2:4] - p0
+        w = p0 - np.array([ox, oy])
+        denom = d[..., 0] * e[..., 1] - d[..., 1] * e[..., 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (w[..., 0] * e[..., 1] - w[..., 1] * e[..., 0]) / denom
+            u = (w[..., 0] * d[..., 1] - w[..., 1] * d[..., 0]) / denom
+        ok = (denom != 0) & (t >= 0) & (u >= 0) & (u <= 1)
+        best = np.minimum(best, np.where(ok, t, np.inf).min(axis=1))
+    circ = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
+    if circ.shape[0]:
+        f = np.array([ox, oy])[None, None, :] - circ[None, :, 0:2]
+        c = (f**2).sum(-1) - circ[None, :, 2] ** 2
+        b = (f * d).sum(-1)
+        disc = b * b - c
+        with np.errstate(invalid="ignore"):
+            t = -b - np.sqrt(disc)
+        ok = (b < 0) & (disc >= 0)
+        t = np.where(c <= 0, 0.0, np.where(ok, t, np.inf))
+        best = np.minimum(best, t.min(axis=1))
+        if np.any(c <= 0):
+            best[:] = 0.0
+    return best
+
+
+class Lidar:
+    """A 2D laser scanner that casts its beams against a world of segments and circles.
+
+    The hot loop is compiled with numba; noise and dropout are drawn from the generator
+    passed to :meth:`scan`, so a seeded environment gives the same scans bit for bit.
+    """
+
+    def __init__(self, config: LidarConfig | None = None) -> None:
+        self.config = config or LidarConfig()
+        self.angles: FloatArray = self.config.beam_angles()
+        self._cos = np.cos(self.angles)
+        self._sin = np.sin(self.angles)
+        self._full = _fan_is_full(self.config.num_beams, self.config.angle_increment)
+
+    @property
+    def num_beams(self) -> int:
+        """Beams per scan."""
+        return self.config.num_beams
+
+    def scan(
+        self,
+        pose: tuple[float, float, float] | Array,
+        segments: FloatArray = EMPTY_SEGMENTS,
+        circles: FloatArray = EMPTY_CIRCLES,
+        rng: np.random.Generator | None = None,
+    ) -> FloatArray:
+        """One scan from ``pose = (x, y, theta)``: ranges in m in ``[range_min, range_max]``.
+
+        Noise and dropout apply only when ``rng`` is given (the env passes its own).
+        """
+        cfg = self.config
+        x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
+            raise ValueError(f"lidar pose must be finite, got {(x, y, theta)}")
+        ranges = np.empty(cfg.num_beams, dtype=np.float64)
+        if segments.dtype != np.float64 or not segments.flags.c_contiguous:
+            segments = np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4)
+        if circles.dtype != np.float64 or not circles.flags.c_contiguous:
+            circles = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
+        _cast_fan(
+            x,
+            y,
+            theta,
+            cfg.angle_min,
+            cfg.angle_increment,
+            self._full,
+            self._cos,
+            self._sin,
+            segments,
+            circles,
+            cfg.range_max,
+            ranges,
+        )
+        if rng is not None:
+            if cfg.noise_std > 0:
+                hit = ranges < cfg.range_max
+                ranges += np.where(hit, rng.normal(0.0, cfg.noise_std, ranges.shape[0]), 0.0)
+            if cfg.dropout > 0:
+                ranges[rng.random(ranges.shape[0]) < cfg.dropout] = cfg.range_max
+        np.clip(ranges, cfg.range_min, cfg.range_max, out=ranges)
+        return ranges

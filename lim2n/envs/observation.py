@@ -1,0 +1,182 @@
+"""Pluggable observation types: each has ``space()`` and ``observe()``; a registry picks them.
+
+A new type is a small class with a frozen dataclass ``Params`` (validated strictly from the
+config) registered under a name::
+
+    @register_observation("my_type")
+    class MyObservation(ObservationType):
+        @dataclass(frozen=True)
+        class Params:
+            scale: float = 1.0
+
+        def space(self) -> spaces.Box: ...
+        def observe(self) -> np.ndarray: ...
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+
+from lim2n.config import ConfigError, from_dict
+from lim2n.envs.types import Array
+
+if TYPE_CHECKING:
+    from lim2n.envs.nav_env import NavEnv
+
+OBSERVATION_TYPES: dict[str, type[ObservationType]] = {}
+
+
+def register_observation(name: str) -> Callable[[type[ObservationType]], type[ObservationType]]:
+    """Class decorator: make an observation type available under ``name`` in configs."""
+
+    def deco(cls: type[ObservationType]) -> type[ObservationType]:
+        if name in OBSERVATION_TYPES:
+            raise ValueError(f"observation type {name!r} is registered twice")
+        cls.name = name
+        OBSERVATION_TYPES[name] = cls
+        return cls
+
+    return deco
+
+
+class ObservationType:
+    """One part of the observation; built with the env it observes and its own params."""
+
+    name: ClassVar[str] = ""
+
+    @dataclass(frozen=True)
+    class Params:
+        """No parameters."""
+
+    def __init__(self, env: NavEnv, params: Any) -> None:
+        self.env = env
+        self.params = params
+
+    def space(self) -> spaces.Box:
+        """The gymnasium space of :meth:`observe`'s output."""
+        raise NotImplementedError
+
+    def observe(self) -> Array:
+        """This part of the observation, for the env's current state."""
+        raise NotImplementedError
+
+
+def parse_params(name: str, params: dict[str, Any]) -> Any:
+    """Validate the config params of observation type ``name``."""
+    if name not in OBSERVATION_TYPES:
+        raise ConfigError(
+            f"unknown observation type {name!r}; registered: {', '.join(sorted(OBSERVATION_TYPES))}"
+        )
+    cls = OBSERVATION_TYPES[name]
+    return from_dict(cls.Params, params or {}, where=f"observation.types.{name}")
+
+
+@register_observation("scan")
+class ScanObservation(ObservationType):
+    """The (merged) laser scan, ranges divided by ``range_max`` so values lie in [0, 1].
+
+    With ``sectors``, beams are min-pooled into that many equal sectors (the nearest return
+    per sector, which keeps thin obstacles that averaging would blur away).
+    """
+
+    @dataclass(frozen=True)
+    class Params:
+        sectors: int = 0
+        """Min-pool the beams into this many sectors; 0 keeps every beam."""
+
+        def __post_init__(self) -> None:
+            if self.sectors < 0:
+                raise ValueError(f"sectors must be >= 0, got {self.sectors}")
+
+    def __init__(self, env: NavEnv, params: Params) -> None:
+        super().__init__(env, params)
+        n = env.lidar.num_beams
+        if params.sectors and n % params.sectors:
+            raise ConfigError(
+                f"observation.types.scan.sectors={params.sectors} must divide the lidar's "
+                f"{n} beams; pick a divisor such as {n // max(1, n // params.sectors)}"
+            )
+        self.size = params.sectors or n
+        self.inv_range = 1.0 / env.lidar.config.range_max
+
+    def space(self) -> spaces.Box:
+        return spaces.Box(0.0, 1.0, shape=(self.size,), dtype=np.float32)
+
+    def observe(self) -> Array:
+        ranges = self.env.scan
+        if self.size != ranges.shape[0]:
+            ranges = ranges.reshape(self.size, -1).min(axis=1)
+        return (ranges * self.inv_range).astype(np.float32)
+
+
+@register_observation("goal")
+class GoalObservation(ObservationType):
+    """The task goal g^t in the robot frame: ``[distance / max_distance, sin, cos]`` of its
+    bearing. Distance is clipped to ``max_distance`` m so the value lies in [0, 1]."""
+
+    @dataclass(frozen=True)
+    class Params:
+        max_distance: float = 12.0
+        """Distance in m that maps to 1.0."""
+
+        def __post_init__(self) -> None:
+            if self.max_distance <= 0:
+                raise ValueError(f"max_distance must be > 0 m, got {self.max_distance}")
+
+    def space(self) -> spaces.Box:
+        return spaces.Box(
+            np.array([0.0, -1.0, -1.0], np.float32), np.array([1.0, 1.0, 1.0], np.float32)
+        )
+
+    def observe(self) -> Array:
+        x, y, theta = self.env.robot.pose
+        gx, gy = self.env.target
+        dist = math.hypot(gx - x, gy - y)
+        bearing = math.atan2(gy - y, gx - x) - theta
+        d = min(dist / self.params.max_distance, 1.0)
+        return np.array([d, math.sin(bearing), math.cos(bearing)], dtype=np.float32)
+
+
+@register_observation("velocity")
+class VelocityObservation(ObservationType):
+    """The robot's own velocity: ``[v / v_max, w / w_max]``."""
+
+    def space(self) -> spaces.Box:
+        return spaces.Box(np.array([0.0, -1.0], np.float32), np.array([1.0, 1.0], np.float32))
+
+    def observe(self) -> Array:
+        r = self.env.robot
+        cfg = r.config
+        return np.array(
+            [min(max(r.v / cfg.v_max, 0.0), 1.0), min(max(r.w / cfg.w_max, -1.0), 1.0)],
+            dtype=np.float32,
+        )
+
+
+class CompositeObservation:
+    """Several observation types as a ``Dict`` space, or concatenated into one ``Box``."""
+
+    def __init__(self, parts: dict[str, ObservationType], flatten: bool) -> None:
+        if not parts:
+            raise ConfigError("observation.types is empty; name at least one type, e.g. scan")
+        self.parts = parts
+        self.flatten = flatten
+
+    def space(self) -> spaces.Space[Any]:
+        if self.flatten:
+            boxes = [p.space() for p in self.parts.values()]
+            low = np.concatenate([b.low.ravel() for b in boxes])
+            high = np.concatenate([b.high.ravel() for b in boxes])
+            return spaces.Box(low, high, dtype=np.float32)
+        return spaces.Dict({k: p.space() for k, p in self.parts.items()})
+
+    def observe(self) -> Any:
+        if self.flatten:
+            return np.concatenate([p.observe().ravel() for p in self.parts.values()])
+        return {k: p.observe() for k, p in self.parts.items()}

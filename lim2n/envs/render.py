@@ -1,0 +1,123 @@
+"""OpenCV drawing of a frame: map, objects, robot, laser rays, goal and trail."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import cv2
+import numpy as np
+
+if TYPE_CHECKING:
+    from lim2n.envs.config import RenderConfig
+    from lim2n.envs.nav_env import NavEnv
+    from lim2n.envs.world import World
+
+# BGR is OpenCV's order; frames are converted to RGB at the end.
+WALL = (60, 60, 60)
+FURNITURE = (150, 150, 150)
+RANDOM = (90, 110, 150)
+INVISIBLE = (170, 200, 235)
+FLOOR = (250, 250, 250)
+ROBOT = (200, 110, 30)
+RAY = (200, 200, 250)
+HIT = (40, 40, 210)
+GOAL = (60, 170, 60)
+TRAIL = (230, 160, 90)
+TEXT = (40, 40, 40)
+
+
+class Renderer:
+    """Draws frames of one world; the static background is drawn once per episode layout."""
+
+    def __init__(self, world: World, config: RenderConfig) -> None:
+        self.world = world
+        self.config = config
+        self.scale = config.pixels_per_metre
+        self.size = (
+            round(world.map.width * self.scale),
+            round(world.map.height * self.scale),
+        )
+        self._layout_id = -1
+        self._background = np.zeros((self.size[1], self.size[0], 3), np.uint8)
+
+    def px(self, xy: np.ndarray) -> np.ndarray:
+        """Map metres (..., 2) to integer image pixels (x right, y down)."""
+        xy = np.asarray(xy, dtype=np.float64)
+        out = np.stack(
+            [xy[..., 0] * self.scale, (self.world.map.height - xy[..., 1]) * self.scale], -1
+        )
+        return np.round(out).astype(np.int32)
+
+    def _draw_background(self) -> None:
+        img = np.full((self.size[1], self.size[0], 3), FLOOR, np.uint8)
+        m = self.world.map
+        for obj in m.objects:
+            pts = self.px(obj.polygon)
+            if obj.laser_visible:
+                cv2.fillPoly(img, [pts], FURNITURE, cv2.LINE_AA)
+            else:
+                cv2.fillPoly(img, [pts], INVISIBLE, cv2.LINE_AA)
+                cv2.polylines(img, [pts], True, (120, 150, 200), 1, cv2.LINE_AA)
+            c = self.px(np.mean(obj.polygon, axis=0))
+            label = obj.name.replace("_", " ")
+            (tw, th), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, 0.35, 1)
+            # Keep labels of objects against a wall inside the image.
+            lx = int(min(max(c[0] - tw / 2, 2), self.size[0] - tw - 2))
+            ly = int(min(max(c[1] + th / 2, th + 2), self.size[1] - 2))
+            cv2.putText(img, label, (lx, ly), cv2.FONT_HERSHEY_SIMPLEX, 0.35, TEXT, 1, cv2.LINE_AA)
+        for sq in self.world.layout.random_squares:
+            cv2.fillPoly(img, [self.px(sq)], RANDOM, cv2.LINE_AA)
+        for s in self.world.layout.random_segments:
+            a, b = self.px(s[:2]), self.px(s[2:])
+            cv2.line(img, (int(a[0]), int(a[1])), (int(b[0]), int(b[1])), RANDOM, 3, cv2.LINE_AA)
+        walls = [m.boundary_segments()]
+        walls += [np.concatenate([w[:-1], w[1:]], axis=1) for w in m.walls]
+        for segs in walls:
+            for s in segs:
+                a, b = self.px(s[:2]), self.px(s[2:])
+                cv2.line(img, (int(a[0]), int(a[1])), (int(b[0]), int(b[1])), WALL, 4, cv2.LINE_AA)
+        self._background = img
+
+    def draw(self, env: NavEnv) -> np.ndarray:
+        """One RGB frame (height, width, 3) of ``env``'s current state."""
+        if self._layout_id != id(self.world.layout):
+            self._draw_background()
+            self._layout_id = id(self.world.layout)
+        img = self._background.copy()
+        robot = env.robot
+        x, y, theta = robot.pose
+        origin = self.px(np.array([x, y]))
+        o = (int(origin[0]), int(origin[1]))
+        angles = theta + env.lidar.angles
+        hits = np.stack([x + env.scan * np.cos(angles), y + env.scan * np.sin(angles)], -1)
+        hit_px = self.px(hits)
+        stride = max(1, self.config.ray_stride)
+        for h in hit_px[::stride]:
+            cv2.line(img, o, (int(h[0]), int(h[1])), RAY, 1, cv2.LINE_AA)
+        range_max = env.lidar.config.range_max
+        for h, r in zip(hit_px, env.scan, strict=True):
+            if r < range_max:
+                cv2.circle(img, (int(h[0]), int(h[1])), 2, HIT, -1, cv2.LINE_AA)
+        if self.config.trail and len(env.trail) > 1:
+            cv2.polylines(img, [self.px(np.array(env.trail))], False, TRAIL, 2, cv2.LINE_AA)
+        self.draw_goal(img, env.goal, GOAL)
+        if not np.array_equal(env.target, env.goal):
+            self.draw_goal(img, env.target, (40, 140, 230))
+        rad = max(2, round(robot.radius * self.scale))
+        cv2.circle(img, o, rad, ROBOT, -1, cv2.LINE_AA)
+        tip = self.px(
+            np.array([x + robot.radius * math.cos(theta), y + robot.radius * math.sin(theta)])
+        )
+        cv2.line(img, o, (int(tip[0]), int(tip[1])), (255, 255, 255), 2, cv2.LINE_AA)
+        text = f"t={env.steps * env.config.dt:5.1f}s  v={robot.v:.2f} m/s  w={robot.w:+.2f} rad/s"
+        cv2.putText(img, text, (8, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45, TEXT, 1, cv2.LINE_AA)
+        return np.ascontiguousarray(img[:, :, ::-1])
+
+    def draw_goal(self, img: np.ndarray, xy: np.ndarray, color: tuple[int, int, int]) -> None:
+        """A target marker at ``xy`` (m)."""
+        g = self.px(np.asarray(xy))
+        c = (int(g[0]), int(g[1]))
+        r = max(4, round(0.15 * self.scale))
+        cv2.circle(img, c, r, color, 2, cv2.LINE_AA)
+        cv2.drawMarker(img, c, color, cv2.MARKER_CROSS, r * 2, 2, cv2.LINE_AA)
