@@ -237,3 +237,10 @@ def test_config_round_trips_through_dict() -> None:
     again = EnvConfig.load(cfg.to_dict())
     assert again == cfg
     assert again.world.square_size == (0.2, 0.4)
+
+
+def test_shipped_config_file_is_the_defaults() -> None:
+    from pathlib import Path
+
+    path = Path(__file__).parent.parent / "configs" / "env" / "nav.yaml"
+    assert EnvConfig.load(path) == EnvConfig()

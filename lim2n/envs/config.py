@@ -42,8 +42,10 @@ class ObservationConfig:
     def __post_init__(self) -> None:
         from lim2n.envs.observation import parse_params
 
-        for name, params in self.types.items():
-            parse_params(name, params)
+        # Store every type's params in full, so equal configs compare equal and a run
+        # folder's resolved config shows the values used.
+        resolved = {name: to_dict(parse_params(name, p)) for name, p in self.types.items()}
+        object.__setattr__(self, "types", resolved)
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ from typing import Any
 import cv2
 import numpy as np
 import shapely
+from numba import njit
 from shapely.geometry import Polygon
 
 from lim2n.config import ConfigError, load_yaml
@@ -387,12 +388,13 @@ class World:
         if randomize:
             for _ in range(cfg.num_squares):
                 side = rng.uniform(*cfg.square_size)
-                sq = self._place(rng, segments, _square_maker(side))
+                sq = self._place(rng, segments, _square_candidates(side))
                 if sq is not None:
                     squares.append(sq)
                     segments = np.concatenate([segments, polygon_segments(sq)])
             for _ in range(cfg.num_segments):
-                line = self._place(rng, segments, _line_maker(rng.uniform(*cfg.segment_length)))
+                length = rng.uniform(*cfg.segment_length)
+                line = self._place(rng, segments, _line_candidates(length))
                 if line is not None:
                     lines.append(line.reshape(4))
                     segments = np.concatenate([segments, line.reshape(1, 4)])
@@ -412,25 +414,26 @@ class World:
         rng: np.random.Generator,
         segments: FloatArray,
         make: Callable[[np.random.Generator, FloatArray], FloatArray],
-        tries: int = 50,
+        tries: int = 64,
     ) -> FloatArray | None:
-        """An obstacle from ``make(rng, centre)`` at least ``obstacle_gap`` from everything."""
-        gap = self.config.obstacle_gap
+        """An obstacle at least ``obstacle_gap`` from everything, or None after ``tries``.
+
+        ``make(rng, centres)`` turns centres (k, 2) into candidate shapes (k, corners, 2);
+        all candidates are drawn at once and the first that fits is kept.
+        """
         cells = self._seed_cells
         if cells.size == 0:
             return None
+        picked = cells[rng.integers(cells.size, size=tries)]
+        rows, cols = np.divmod(picked, self.shape[1])
+        res = self.config.resolution
+        centres = self.to_metres(cols, rows) + rng.uniform(-0.5, 0.5, (tries, 2)) * res
+        shapes = make(rng, centres)
         size = np.array([self.map.width, self.map.height])
-        for _ in range(tries):
-            cell = int(cells[rng.integers(cells.size)])
-            row, col = divmod(cell, self.shape[1])
-            centre = self.to_metres(col, row) + rng.uniform(-0.5, 0.5, 2) * self.config.resolution
-            pts = make(rng, centre)
-            if np.any(pts < 0) or np.any(pts > size):
-                continue
-            edges = polygon_segments(pts) if len(pts) > 2 else pts.reshape(1, 4)
-            if all(segment_segments_distance(e, segments) >= gap for e in edges):
-                return pts
-        return None  # a crowded map: fewer random obstacles this episode rather than a stall
+        inside = np.all((shapes >= 0) & (shapes <= size), axis=(1, 2))
+        first = _first_fit(shapes, inside, segments, self.config.obstacle_gap)
+        # None on a crowded map: fewer random obstacles this episode rather than a stall.
+        return None if first < 0 else np.ascontiguousarray(shapes[first])
 
     def is_free(self, xy: FloatArray, clearance: float) -> bool:
         """Whether ``xy`` lies in free space with at least ``clearance`` m to every obstacle."""
@@ -507,17 +510,45 @@ class World:
         )
 
 
-def _square_maker(side: float) -> Callable[[np.random.Generator, FloatArray], FloatArray]:
-    def make(rng: np.random.Generator, centre: FloatArray) -> FloatArray:
-        return rectangle((centre[0], centre[1]), (side, side), rng.uniform(0, math.pi / 2))
+def _square_candidates(side: float) -> Callable[[np.random.Generator, FloatArray], FloatArray]:
+    def make(rng: np.random.Generator, centres: FloatArray) -> FloatArray:
+        yaw = rng.uniform(0, math.pi / 2, centres.shape[0])
+        corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], np.float64) * (side / 2)
+        c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+        x = c * corners[None, :, 0] - s * corners[None, :, 1]
+        y = s * corners[None, :, 0] + c * corners[None, :, 1]
+        return np.stack([x, y], axis=-1) + centres[:, None, :]
 
     return make
 
 
-def _line_maker(length: float) -> Callable[[np.random.Generator, FloatArray], FloatArray]:
-    def make(rng: np.random.Generator, centre: FloatArray) -> FloatArray:
-        a = rng.uniform(0, math.pi)
-        d = 0.5 * length * np.array([math.cos(a), math.sin(a)])
-        return np.stack([centre - d, centre + d])
+def _line_candidates(length: float) -> Callable[[np.random.Generator, FloatArray], FloatArray]:
+    def make(rng: np.random.Generator, centres: FloatArray) -> FloatArray:
+        a = rng.uniform(0, math.pi, centres.shape[0])
+        d = 0.5 * length * np.stack([np.cos(a), np.sin(a)], axis=-1)
+        return np.stack([centres - d, centres + d], axis=1)
 
     return make
+
+
+@njit(cache=True, nogil=True)
+def _first_fit(shapes: FloatArray, ok: np.ndarray, segments: FloatArray, gap: float) -> int:
+    """Index of the first candidate whose edges all keep ``gap`` from ``segments``; -1 if none."""
+    edge = np.empty(4)
+    for k in range(shapes.shape[0]):
+        if not ok[k]:
+            continue
+        n = shapes.shape[1]
+        n_edges = n if n > 2 else 1  # a polygon closes; a 2-point line is one segment
+        fits = True
+        for e in range(n_edges):
+            edge[0] = shapes[k, e, 0]
+            edge[1] = shapes[k, e, 1]
+            edge[2] = shapes[k, (e + 1) % n, 0]
+            edge[3] = shapes[k, (e + 1) % n, 1]
+            if segment_segments_distance(edge, segments) < gap:
+                fits = False
+                break
+        if fits:
+            return k
+    return -1

@@ -1,0 +1,146 @@
+"""Env and lidar speed: steps/s through gym.make, scans/s for numba vs numpy vs IR-SIM.
+
+Run: ``python benchmarks/bench_env.py`` (one process, one core; about a minute).
+Every peer runs in this same process on the same scene, so the ratios are like for like.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+# One core, like one training worker; must be set before numpy/numba load.
+for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(var, "1")
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+
+import lim2n  # noqa: E402
+from lim2n.envs.lidar import Lidar, LidarConfig, cast_rays_reference  # noqa: E402
+from lim2n.envs.world import World, WorldConfig  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+
+def rate(fn: Callable[[], object], seconds: float) -> float:
+    """Calls per second of ``fn`` over about ``seconds`` (after a warm-up call)."""
+    fn()
+    n, t0 = 0, time.perf_counter()
+    while True:
+        for _ in range(20):
+            fn()
+        n += 20
+        elapsed = time.perf_counter() - t0
+        if elapsed >= seconds:
+            return n / elapsed
+
+
+def random_scene(n_segments: int, seed: int = 0) -> np.ndarray:
+    """A 10 x 8 m room (4 walls) plus random segments 0.3-1.5 m long."""
+    rng = np.random.default_rng(seed)
+    walls = np.array([[0, 0, 10, 0], [10, 0, 10, 8], [10, 8, 0, 8], [0, 8, 0, 0]], float)
+    centre = rng.uniform([0.5, 0.5], [9.5, 7.5], (n_segments - 4, 2))
+    angle = rng.uniform(0, np.pi, n_segments - 4)
+    half = 0.5 * rng.uniform(0.3, 1.5, n_segments - 4)
+    d = np.stack([np.cos(angle), np.sin(angle)], 1) * half[:, None]
+    return np.concatenate([walls, np.concatenate([centre - d, centre + d], 1)])
+
+
+def bench_scans(name: str, segments: np.ndarray, seconds: float) -> dict[str, float]:
+    cfg = LidarConfig()
+    lidar = Lidar(cfg)
+    rng = np.random.default_rng(1)
+    poses = [(rng.uniform(1, 9), rng.uniform(1, 7), rng.uniform(-3, 3)) for _ in range(64)]
+    it = iter(range(10**12))
+
+    def pose() -> tuple[float, float, float]:
+        return poses[next(it) % len(poses)]
+
+    out = {
+        "numba": rate(lambda: lidar.scan(pose(), segments), seconds),
+        "numpy": rate(
+            lambda: cast_rays_reference(
+                pose(), segments, num_beams=cfg.num_beams, range_max=cfg.range_max
+            ),
+            seconds,
+        ),
+    }
+    try:
+        from irsim_peer import make_irsim_scan
+
+        irsim = make_irsim_scan(
+            segments, np.zeros((0, 3)), cfg.num_beams, cfg.range_min, cfg.range_max
+        )
+    except Exception as exc:  # a peer that cannot run is reported, not fatal
+        print(f"  IR-SIM peer failed: {exc}", file=sys.stderr)
+        irsim = None
+    if irsim is not None:
+        out["ir-sim"] = rate(lambda: irsim(pose()), seconds)
+    print(f"\nLidar scans/s, 360 beams, {name} ({segments.shape[0]} segments)")
+    for k, v in out.items():
+        print(f"  {k:8s} {v:10.0f} scans/s  {1e6 / v:8.1f} us/scan  {out['numba'] / v:6.1f}x")
+    return out
+
+
+def bench_env(seconds: float) -> dict[str, float]:
+    env = gym.make("lim2n/Nav-v0")
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    state = {"episodes": 0}
+
+    def step() -> None:
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            state["episodes"] += 1
+            env.reset()
+
+    steps = rate(step, seconds)
+    resets = rate(env.reset, seconds / 2)
+    forward = gym.make("lim2n/Nav-v0", config={"max_steps": 10**9})
+    forward.reset(seed=0)
+    still = np.array([-1.0, 0.0], np.float32)  # standing still: no resets, the pure step cost
+    pure = rate(lambda: forward.step(still), seconds)
+    print("\nEnv lim2n/Nav-v0 through gym.make (default config: 360-beam scan, Dict obs)")
+    print(f"  random actions, resets included   {steps:10.0f} steps/s  {1e6 / steps:7.1f} us/step")
+    print(f"  step alone (no episode ends)      {pure:10.0f} steps/s  {1e6 / pure:7.1f} us/step")
+    print(f"  reset (new random obstacles)      {resets:10.0f} resets/s {1e6 / resets:7.1f} us")
+    return {"steps": steps, "pure": pure, "resets": resets}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
+    args = parser.parse_args()
+    print(f"lim2n {lim2n.__version__} | Python {platform.python_version()} | {platform.machine()}")
+    print(f"CPU: {_cpu_name()} | numpy {np.__version__} | one thread")
+    synthetic = bench_scans("random scene", random_scene(60), args.seconds)
+    world = World(WorldConfig())
+    layout = world.reset(np.random.default_rng(0))
+    bench_scans("apartment map + random obstacles", layout.segments, args.seconds)
+    env = bench_env(args.seconds)
+    numpy_scan_us = 1e6 / synthetic["numpy"]
+    print(
+        f"\nOne env step (random actions, resets included) costs "
+        f"{(1e6 / env['steps']) / numpy_scan_us:.3f} of one numpy 360-beam scan against "
+        f"60 segments (target < 0.25)"
+    )
+
+
+def _cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+if __name__ == "__main__":
+    main()

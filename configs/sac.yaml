@@ -1,0 +1,22 @@
+# SAC on lim2n/Nav-v0: `python train.py --config configs/sac.yaml`.
+# The env section takes the keys of configs/env/nav.yaml (defaults where left out).
+total_steps: 200000
+n_envs: 2
+seed: 0
+torch_threads: 1
+checkpoint_every: 25000
+out_dir: runs
+env:
+  max_steps: 500
+  observation:
+    types:
+      scan: {sectors: 90}    # min-pooled 360 -> 90 beams for the MLP
+      goal: {}
+      velocity: {}
+sac:
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  gamma: 0.99
+  learning_starts: 2000
+  net_arch: [256, 256]

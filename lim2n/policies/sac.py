@@ -1,0 +1,193 @@
+"""Stable-Baselines3 SAC on lim2n/Nav-v0: typed training config, run folders, resumable runs.
+
+torch and stable-baselines3 are imported only when training or loading starts, so the env
+library works without them (``pip install 'lim2n[train]'``).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from lim2n.config import ConfigError, from_dict, load_config, to_dict
+from lim2n.envs.config import EnvConfig
+
+
+@dataclass(frozen=True)
+class SACConfig:
+    """SAC hyper-parameters (SB3 names and meanings)."""
+
+    learning_rate: float = 3e-4
+    buffer_size: int = 300_000
+    batch_size: int = 256
+    gamma: float = 0.99
+    tau: float = 0.005
+    train_freq: int = 1
+    """Env steps (per env) between updates."""
+    gradient_steps: int = 1
+    learning_starts: int = 2_000
+    ent_coef: str = "auto"
+    net_arch: tuple[int, ...] = (256, 256)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run: env, length, parallelism, output and SAC settings."""
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    total_steps: int = 200_000
+    """Env steps summed over all envs."""
+    n_envs: int = 2
+    """Parallel envs in subprocesses (1: in-process)."""
+    seed: int = 0
+    torch_threads: int = 1
+    """torch intra-op threads; 1 lets two runs share two cores well."""
+    checkpoint_every: int = 25_000
+    """Env steps between checkpoints."""
+    out_dir: str = "runs"
+    run_name: str = ""
+    """Run folder name under out_dir; empty: ``sac-<seed>-<timestamp>``."""
+    sac: SACConfig = field(default_factory=SACConfig)
+
+    def __post_init__(self) -> None:
+        if self.total_steps < 1 or self.n_envs < 1 or self.checkpoint_every < 1:
+            raise ValueError("total_steps, n_envs and checkpoint_every must be >= 1")
+
+    @classmethod
+    def load(cls, path: str | Path, overrides: dict[str, Any] | None = None) -> TrainConfig:
+        """Load a YAML config, then apply top-level ``overrides`` (e.g. from the CLI)."""
+        cfg = load_config(cls, path)
+        if overrides:
+            data = to_dict(cfg)
+            data.update({k: v for k, v in overrides.items() if v is not None})
+            cfg = from_dict(cls, data)
+        return cfg
+
+
+def _git_commit() -> str:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True, timeout=5
+        )
+        return out.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _import_sb3() -> Any:
+    try:
+        import stable_baselines3
+        import torch  # noqa: F401
+    except ImportError as exc:
+        raise ImportError(
+            "training needs torch and stable-baselines3: pip install 'lim2n[train]' "
+            "(on a CPU machine install torch==2.13.0 first, see the README)"
+        ) from exc
+    return stable_baselines3
+
+
+def make_vec_env(cfg: TrainConfig) -> Any:
+    """The vectorised training envs (Monitor-wrapped for episode statistics)."""
+    _import_sb3()
+    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    env_dict = cfg.env.to_dict()
+    return sb3_make_vec_env(
+        "lim2n:lim2n/Nav-v0",
+        n_envs=cfg.n_envs,
+        seed=cfg.seed,
+        env_kwargs={"config": env_dict},
+        monitor_kwargs={"info_keywords": ("is_success", "collision")},
+        vec_env_cls=SubprocVecEnv if cfg.n_envs > 1 else DummyVecEnv,
+    )
+
+
+def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool = True) -> Path:
+    """Train SAC; write the run folder and return its path.
+
+    The run folder holds ``config.yaml`` (resolved), ``command.txt``, ``meta.json`` (git
+    commit, seed, wall time), ``checkpoints/``, TensorBoard logs in ``tb/`` and
+    ``model.zip``. ``resume`` continues from a checkpoint or model zip inside a run folder.
+    """
+    sb3 = _import_sb3()
+    import torch
+    from stable_baselines3.common.callbacks import CheckpointCallback
+
+    torch.set_num_threads(cfg.torch_threads)
+    if resume is not None:
+        resume = Path(resume)
+        if not resume.is_file():
+            raise ConfigError(f"--resume {resume}: no such checkpoint file")
+        run_dir = resume.parent.parent if resume.parent.name == "checkpoints" else resume.parent
+    else:
+        name = cfg.run_name or f"sac-{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+        run_dir = Path(cfg.out_dir) / name
+        if run_dir.exists() and any(run_dir.iterdir()):
+            raise ConfigError(f"run folder {run_dir} exists; pick another run_name or --resume")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
+    with (run_dir / "command.txt").open("a") as fh:
+        fh.write(" ".join(sys.argv) + "\n")
+    env = make_vec_env(cfg)
+    if resume is not None:
+        model = sb3.SAC.load(resume, env=env, tensorboard_log=str(run_dir / "tb"))
+        replay = resume.with_name(resume.stem.replace("model", "replay_buffer") + ".pkl")
+        if replay.is_file():
+            model.load_replay_buffer(replay)
+    else:
+        s = cfg.sac
+        model = sb3.SAC(
+            "MultiInputPolicy" if not cfg.env.observation.flatten else "MlpPolicy",
+            env,
+            learning_rate=s.learning_rate,
+            buffer_size=s.buffer_size,
+            batch_size=s.batch_size,
+            gamma=s.gamma,
+            tau=s.tau,
+            train_freq=s.train_freq,
+            gradient_steps=s.gradient_steps,
+            learning_starts=s.learning_starts,
+            ent_coef=s.ent_coef,
+            policy_kwargs={"net_arch": list(s.net_arch)},
+            tensorboard_log=str(run_dir / "tb"),
+            seed=cfg.seed,
+            verbose=0,
+        )
+    checkpoints = CheckpointCallback(
+        save_freq=max(1, cfg.checkpoint_every // cfg.n_envs),
+        save_path=str(run_dir / "checkpoints"),
+        name_prefix="model",
+        save_replay_buffer=True,
+    )
+    t0 = time.time()
+    remaining = max(0, cfg.total_steps - model.num_timesteps)
+    model.learn(
+        total_timesteps=remaining,
+        callback=checkpoints,
+        reset_num_timesteps=resume is None,
+        progress_bar=progress_bar,
+        tb_log_name="sac",
+    )
+    model.save(run_dir / "model.zip")
+    env.close()
+    meta = {
+        "git_commit": _git_commit(),
+        "seed": cfg.seed,
+        "num_timesteps": int(model.num_timesteps),
+        "wall_time_s": round(time.time() - t0, 1),
+    }
+    (run_dir / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
+    return run_dir
+
+
+def with_total_steps(cfg: TrainConfig, total_steps: int) -> TrainConfig:
+    """A copy of ``cfg`` with another length."""
+    return replace(cfg, total_steps=total_steps)

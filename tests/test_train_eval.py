@@ -1,0 +1,57 @@
+"""train.py and evaluate.py: a tiny SAC run, resume, and seeded evaluation."""
+
+from pathlib import Path
+
+import pytest
+
+from lim2n.config import ConfigError
+from lim2n.evaluation import evaluate
+from lim2n.policies.sac import TrainConfig, train
+
+ROOT = Path(__file__).parent.parent
+
+
+def test_evaluate_is_seeded_and_summarises() -> None:
+    a = evaluate("gap", {"max_steps": 60}, episodes=3, seed=5)
+    b = evaluate("gap", {"max_steps": 60}, episodes=3, seed=5)
+    assert a == b
+    assert a["success_rate"] + a["collision"] + a["timeout"] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="use 'gap', 'random' or an existing SB3 model"):
+        evaluate("nonsense", episodes=1)
+
+
+def test_train_config_overrides_and_errors(tmp_path: Path) -> None:
+    cfg = TrainConfig.load(ROOT / "configs" / "sac.yaml", {"total_steps": 123, "seed": None})
+    assert cfg.total_steps == 123 and cfg.seed == 0
+    assert cfg.env.observation.types["scan"]["sectors"] == 90
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("sac: {learning_rat: 0.1}\n")
+    with pytest.raises(ConfigError, match=r"unknown key sac\.learning_rat"):
+        TrainConfig.load(bad)
+
+
+def test_tiny_sac_run_writes_run_folder_and_resumes(tmp_path: Path) -> None:
+    pytest.importorskip("stable_baselines3")
+    cfg = TrainConfig.load(
+        ROOT / "configs" / "sac.yaml",
+        {"total_steps": 300, "n_envs": 1, "out_dir": str(tmp_path), "run_name": "t"},
+    )
+    from dataclasses import replace
+
+    cfg = replace(
+        cfg,
+        checkpoint_every=150,
+        sac=replace(cfg.sac, learning_starts=100, batch_size=32, buffer_size=1000),
+    )
+    run = train(cfg, progress_bar=False)
+    for name in ("config.yaml", "command.txt", "meta.json", "model.zip"):
+        assert (run / name).is_file()
+    ckpts = sorted((run / "checkpoints").glob("model_*_steps.zip"))
+    assert ckpts
+    result = evaluate(str(run / "model.zip"), episodes=1, seed=0)
+    assert result["episodes"] == 1
+    with pytest.raises(ConfigError, match="exists"):
+        train(cfg, progress_bar=False)
+    resumed = train(replace(cfg, total_steps=450), resume=ckpts[-1], progress_bar=False)
+    assert resumed == run
+    assert '"num_timesteps": 450' in (run / "meta.json").read_text()
