@@ -88,26 +88,34 @@ def bench_scans(name: str, segments: np.ndarray, seconds: float) -> dict[str, fl
     return out
 
 
-def bench_env(seconds: float) -> dict[str, float]:
-    env = gym.make("lim2n/Nav-v0")
+def bench_env(seconds: float, pedestrians: int) -> dict[str, float]:
+    cfg = {"pedestrians": {"count": pedestrians}}
+    env = gym.make("lim2n/Nav-v0", config=cfg)
     env.reset(seed=0)
     env.action_space.seed(0)
-    state = {"episodes": 0}
+    state = {"episodes": 0, "steps": 0}
 
     def step() -> None:
         _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        state["steps"] += 1
         if terminated or truncated:
             state["episodes"] += 1
             env.reset()
 
     steps = rate(step, seconds)
     resets = rate(env.reset, seconds / 2)
-    forward = gym.make("lim2n/Nav-v0", config={"max_steps": 10**9})
+    forward = gym.make("lim2n/Nav-v0", config={**cfg, "max_steps": 10**9})
     forward.reset(seed=0)
     still = np.array([-1.0, 0.0], np.float32)  # standing still: no resets, the pure step cost
     pure = rate(lambda: forward.step(still), seconds)
-    print("\nEnv lim2n/Nav-v0 through gym.make (default config: 360-beam scan, Dict obs)")
-    print(f"  random actions, resets included   {steps:10.0f} steps/s  {1e6 / steps:7.1f} us/step")
+    length = state["steps"] / max(1, state["episodes"])
+    print(
+        f"\nEnv lim2n/Nav-v0 through gym.make, {pedestrians} pedestrians (360-beam scan, Dict obs)"
+    )
+    print(
+        f"  random actions, resets included   {steps:10.0f} steps/s  {1e6 / steps:7.1f} us/step"
+        f"  (mean episode {length:.0f} steps)"
+    )
     print(f"  step alone (no episode ends)      {pure:10.0f} steps/s  {1e6 / pure:7.1f} us/step")
     print(f"  reset (new random obstacles)      {resets:10.0f} resets/s {1e6 / resets:7.1f} us")
     return {"steps": steps, "pure": pure, "resets": resets}
@@ -123,12 +131,21 @@ def main() -> None:
     world = World(WorldConfig())
     layout = world.reset(np.random.default_rng(0))
     bench_scans("apartment map + random obstacles", layout.segments, args.seconds)
-    env = bench_env(args.seconds)
+    envs = {n: bench_env(args.seconds, n) for n in (0, 4, 20)}
     numpy_scan_us = 1e6 / synthetic["numpy"]
     print(
-        f"\nOne env step (random actions, resets included) costs "
-        f"{(1e6 / env['steps']) / numpy_scan_us:.3f} of one numpy 360-beam scan against "
-        f"60 segments (target < 0.25)"
+        f"\nCost of one env step relative to one numpy 360-beam scan of 60 segments "
+        f"({numpy_scan_us:.0f} us; target < 0.25 without pedestrians):"
+    )
+    for n, e in envs.items():
+        print(
+            f"  {n:2d} pedestrians: random actions {(1e6 / e['steps']) / numpy_scan_us:.3f}, "
+            f"step alone {(1e6 / e['pure']) / numpy_scan_us:.3f}"
+        )
+    base = 1e6 / envs[0]["pure"]
+    print(
+        "How the step cost grows with pedestrians (step alone): "
+        + ", ".join(f"{n}: +{1e6 / e['pure'] - base:.0f} us" for n, e in envs.items() if n)
     )
 
 

@@ -16,6 +16,10 @@ from lim2n.envs import EnvConfig, NavEnv
 INFO_KEYS = {
     "is_success",
     "collision",
+    "collision_obstacle",
+    "collision_pedestrian",
+    "pedestrian_distance",
+    "personal_space_intrusion",
     "cost",
     "distance_to_goal",
     "clearance",

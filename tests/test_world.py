@@ -20,7 +20,7 @@ def test_builtin_apartment_loads() -> None:
     assert (m.width, m.height) == (10.0, 8.0)
     carpet = m.object("rug")
     assert carpet.name == "carpet" and not carpet.laser_visible
-    assert {p.name: p.id for p in m.people}["Robin"] == 5
+    assert {p.name: p.id for p in m.people}["Robin"] == 1
     # The carpet is invisible to the laser: no segment of the map runs along its edges.
     segs = m.segments()
     assert segs.shape[1] == 4

@@ -8,6 +8,7 @@ from typing import Any
 
 from lim2n.config import ConfigError, from_dict, load_config, to_dict
 from lim2n.envs.lidar import LidarConfig
+from lim2n.envs.pedestrians import PedestrianConfig
 from lim2n.envs.robot import RobotConfig
 from lim2n.envs.world import WorldConfig
 
@@ -73,6 +74,7 @@ class EnvConfig:
     robot: RobotConfig = field(default_factory=RobotConfig)
     lidar: LidarConfig = field(default_factory=LidarConfig)
     world: WorldConfig = field(default_factory=WorldConfig)
+    pedestrians: PedestrianConfig = field(default_factory=PedestrianConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     render: RenderConfig = field(default_factory=RenderConfig)

@@ -14,6 +14,7 @@ from lim2n.envs.config import EnvConfig
 from lim2n.envs.geometry import point_segments_distance
 from lim2n.envs.lidar import Lidar
 from lim2n.envs.observation import OBSERVATION_TYPES, CompositeObservation, parse_params
+from lim2n.envs.pedestrians import Crowd, PedestrianSpec
 from lim2n.envs.robot import UnicycleRobot
 from lim2n.envs.types import Array, FloatArray
 from lim2n.envs.world import World
@@ -100,6 +101,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.world = World(cfg.world)
         self.lidar = Lidar(cfg.lidar)
         self.robot = UnicycleRobot(cfg.robot)
+        self.crowd = Crowd(cfg.pedestrians)
         self.metadata = {**self.metadata, "render_fps": round(1.0 / cfg.dt)}
         self.goal: FloatArray = np.zeros(2)
         self.scan: FloatArray = np.full(self.lidar.num_beams, cfg.lidar.range_max)
@@ -144,15 +146,33 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.robot.reset((float(start[0]), float(start[1]), float(start[2])))
         self.goal = goal
 
+    def _reset_crowd(self, options: dict[str, Any]) -> None:
+        """Place the pedestrians: those in ``options["pedestrians"]``, then random ones."""
+        raw = options.get("pedestrians") or []
+        if not isinstance(raw, list | tuple):
+            raise ValueError("reset option pedestrians must be a list of {id, position, ...}")
+        specs = [
+            p if isinstance(p, PedestrianSpec) else PedestrianSpec.from_dict(p, f"pedestrians[{i}]")
+            for i, p in enumerate(raw)
+        ]
+        names = {p.id: p.name for p in self.world.map.people}
+        self.crowd.reset(
+            self.np_random, self.world, self.robot.position, specs, names, keep_clear=[self.goal]
+        )
+
     def _update_world(self) -> None:
         """Advance whatever moves besides the robot (pedestrians) by one step."""
+        r = self.robot
+        self.crowd.step(
+            self.np_random, self.world, self.config.dt, r.position, r.world_velocity, r.radius
+        )
 
     def _update_task(self) -> None:
         """Update the task state after the robot moved (e.g. via points passed)."""
 
     def _obstacle_circles(self) -> FloatArray:
         """Round obstacles the lidar sees and the robot may hit, (k, 3): cx, cy, r."""
-        return _NO_CIRCLES
+        return self.crowd.circles() if len(self.crowd) else _NO_CIRCLES
 
     def _sense(self) -> FloatArray:
         """The scan the policy sees."""
@@ -160,16 +180,16 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             self.robot.pose, self.world.layout.segments, self._obstacle_circles(), self.np_random
         )
 
-    def _clearance(self) -> float:
-        """Free distance in m from the robot's rim to the nearest obstacle."""
+    def _clearances(self) -> tuple[float, float]:
+        """Free distance in m from the robot's rim to the nearest obstacle, and to the nearest
+        pedestrian's body (inf without pedestrians)."""
         x, y = self.robot.x, self.robot.y
-        d = point_segments_distance(x, y, self.world.layout.segments)
-        circles = self._obstacle_circles()
-        if circles.shape[0]:
-            d = min(
-                d, float(np.min(np.hypot(circles[:, 0] - x, circles[:, 1] - y) - circles[:, 2]))
-            )
-        return float(d) - self.robot.radius
+        obstacle = point_segments_distance(x, y, self.world.layout.segments) - self.robot.radius
+        ped = math.inf
+        if len(self.crowd):
+            gaps = np.hypot(*(self.crowd.positions - (x, y)).T) - self.crowd.radii
+            ped = float(gaps.min()) - self.robot.radius
+        return float(obstacle), ped
 
     def _is_success(self) -> bool:
         """Whether the task is done."""
@@ -208,11 +228,13 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         randomize = options.get("randomize_obstacles", self.config.randomize_obstacles)
         self.world.reset(self.np_random, randomize=bool(randomize))
         self._reset_task(options)
+        self._reset_crowd(options)
         self.steps = 0
         self.trail = [(self.robot.x, self.robot.y)]
         self.scan = self._sense()
         self._prev_distance = self._target_distance()
-        info = self._info(False, False, self._clearance(), dict.fromkeys(self._reward_names(), 0.0))
+        zeros = dict.fromkeys(self._reward_names(), 0.0)
+        info = self._info(False, (False, False), self._clearances(), zeros)
         return self.observation_type.observe(), info
 
     def step(self, action: Array) -> tuple[Any, float, bool, bool, dict[str, Any]]:
@@ -222,8 +244,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.steps += 1
         self.trail.append((self.robot.x, self.robot.y))
         self.scan = self._sense()
-        clearance = self._clearance()
-        collision = clearance < 0.0
+        clearances = self._clearances()
+        hits = (clearances[0] < 0.0, clearances[1] < 0.0)
+        collision = hits[0] or hits[1]
         success = not collision and self._is_success()
         truncated = not (collision or success) and self.steps >= self.config.max_steps
         distance = self._target_distance()
@@ -231,7 +254,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self._prev_distance = distance
         terms = self._reward_terms(success, collision, truncated, progress)
         reward = float(sum(terms.values()))
-        info = self._info(success, collision, clearance, terms)
+        info = self._info(success, hits, clearances, terms)
         return self.observation_type.observe(), reward, success or collision, truncated, info
 
     def render(self) -> np.ndarray | None:
@@ -246,7 +269,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
 
     # -- helpers ---------------------------------------------------------------------
     def _option_keys(self) -> set[str]:
-        return {"start", "goal", "randomize_obstacles"}
+        return {"start", "goal", "randomize_obstacles", "pedestrians"}
 
     def _reward_names(self) -> list[str]:
         return list(self._reward_terms(False, False, False, 0.0))
@@ -256,16 +279,23 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         return math.hypot(t[0] - self.robot.x, t[1] - self.robot.y)
 
     def _info(
-        self, success: bool, collision: bool, clearance: float, terms: dict[str, float]
+        self,
+        success: bool,
+        hits: tuple[bool, bool],
+        clearances: tuple[float, float],
+        terms: dict[str, float],
     ) -> dict[str, Any]:
+        r = self.robot
         info = {
             "is_success": success,
-            "collision": collision,
-            "cost": 1.0 if collision else 0.0,
-            "distance_to_goal": math.hypot(
-                self.goal[0] - self.robot.x, self.goal[1] - self.robot.y
-            ),
-            "clearance": clearance,
+            "collision": hits[0] or hits[1],
+            "collision_obstacle": hits[0],
+            "collision_pedestrian": hits[1],
+            "cost": 1.0 if hits[0] or hits[1] else 0.0,
+            "distance_to_goal": math.hypot(self.goal[0] - r.x, self.goal[1] - r.y),
+            "clearance": clearances[0],
+            "pedestrian_distance": clearances[1],
+            "personal_space_intrusion": clearances[1] < self.config.pedestrians.personal_space,
             "reward_terms": terms,
             "steps": self.steps,
         }

@@ -180,3 +180,69 @@ class CompositeObservation:
         if self.flatten:
             return np.concatenate([p.observe().ravel() for p in self.parts.values()])
         return {k: p.observe() for k, p in self.parts.items()}
+
+
+@register_observation("pedestrians")
+class PedestrianObservation(ObservationType):
+    """The ``k`` nearest tracked pedestrians in the robot frame, as a tracker (SPENCER)
+    would report them: rows ``[x, y, vx, vy, present]`` sorted by distance, positions divided
+    by ``max_range`` and velocities by ``max_speed``; rows past the last detection are zero
+    with ``present = 0``. Detections get Gaussian noise and are missed with ``miss_prob``.
+    """
+
+    @dataclass(frozen=True)
+    class Params:
+        k: int = 4
+        """Rows (nearest pedestrians) in the observation."""
+        max_range: float = 6.0
+        """Tracking range in m; pedestrians farther away are not reported."""
+        max_speed: float = 2.0
+        """Speed in m/s that maps to 1.0."""
+        position_noise: float = 0.0
+        """Std of Gaussian position noise in m."""
+        velocity_noise: float = 0.0
+        """Std of Gaussian velocity noise in m/s."""
+        miss_prob: float = 0.0
+        """Probability that a pedestrian in range is not detected this step."""
+
+        def __post_init__(self) -> None:
+            if self.k < 1 or self.max_range <= 0 or self.max_speed <= 0:
+                raise ValueError("need k >= 1, max_range > 0 m and max_speed > 0 m/s")
+            if min(self.position_noise, self.velocity_noise) < 0 or not 0 <= self.miss_prob < 1:
+                raise ValueError("noise must be >= 0 and miss_prob in [0, 1)")
+
+    def space(self) -> spaces.Box:
+        # Noise may push a value past the bounds; it is clipped back into them.
+        low = np.tile(np.array([-1, -1, -1, -1, 0], np.float32), (self.params.k, 1))
+        return spaces.Box(low, np.ones_like(low), dtype=np.float32)
+
+    def observe(self) -> Array:
+        p = self.params
+        out = np.zeros((p.k, 5), dtype=np.float32)
+        crowd = self.env.crowd
+        if not len(crowd):
+            return out
+        x, y, theta = self.env.robot.pose
+        c, s = math.cos(theta), math.sin(theta)
+        rel = crowd.positions - (x, y)
+        # Rotate map-frame vectors into the robot frame (x ahead, y to the left).
+        local = np.stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]], 1)
+        v = crowd.velocities
+        vloc = np.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]], 1)
+        rng = self.env.np_random
+        if p.position_noise > 0:
+            local = local + rng.normal(0.0, p.position_noise, local.shape)
+        if p.velocity_noise > 0:
+            vloc = vloc + rng.normal(0.0, p.velocity_noise, vloc.shape)
+        dist = np.hypot(local[:, 0], local[:, 1])
+        seen = dist <= p.max_range
+        if p.miss_prob > 0:
+            seen &= rng.random(dist.shape[0]) >= p.miss_prob
+        order = [i for i in np.argsort(dist, kind="stable") if seen[i]][: p.k]
+        n = len(order)
+        if n:
+            out[:n, 0:2] = local[order] / p.max_range
+            out[:n, 2:4] = vloc[order] / p.max_speed
+            out[:n, 4] = 1.0
+            np.clip(out[:n, :4], -1.0, 1.0, out=out[:n, :4])
+        return out

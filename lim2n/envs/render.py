@@ -25,6 +25,8 @@ HIT = (40, 40, 210)
 GOAL = (60, 170, 60)
 TRAIL = (230, 160, 90)
 TEXT = (40, 40, 40)
+PEDESTRIAN = (60, 140, 240)
+ORCA_PEDESTRIAN = (170, 90, 200)
 
 
 class Renderer:
@@ -101,6 +103,7 @@ class Renderer:
                 cv2.circle(img, (int(h[0]), int(h[1])), 2, HIT, -1, cv2.LINE_AA)
         if self.config.trail and len(env.trail) > 1:
             cv2.polylines(img, [self.px(np.array(env.trail))], False, TRAIL, 2, cv2.LINE_AA)
+        self.draw_pedestrians(img, env)
         self.draw_goal(img, env.goal, GOAL)
         if not np.array_equal(env.target, env.goal):
             self.draw_goal(img, env.target, (40, 140, 230))
@@ -121,3 +124,28 @@ class Renderer:
         r = max(4, round(0.15 * self.scale))
         cv2.circle(img, c, r, color, 2, cv2.LINE_AA)
         cv2.drawMarker(img, c, color, cv2.MARKER_CROSS, r * 2, 2, cv2.LINE_AA)
+
+    def draw_pedestrians(self, img: np.ndarray, env: NavEnv) -> None:
+        """Pedestrian discs (orange: SFM, purple: ORCA) with id labels and velocity arrows."""
+        crowd = env.crowd
+        for i in range(len(crowd)):
+            p = self.px(crowd.positions[i])
+            c = (int(p[0]), int(p[1]))
+            colour = ORCA_PEDESTRIAN if crowd.is_orca[i] else PEDESTRIAN
+            cv2.circle(img, c, max(3, round(crowd.radii[i] * self.scale)), colour, -1, cv2.LINE_AA)
+            # The arrow shows where the pedestrian will be in one second.
+            tip = self.px(crowd.positions[i] + crowd.velocities[i])
+            cv2.arrowedLine(
+                img, c, (int(tip[0]), int(tip[1])), (30, 30, 30), 2, cv2.LINE_AA, 0, 0.3
+            )
+            label = crowd.names[i] or str(int(crowd.ids[i]))
+            cv2.putText(
+                img,
+                label,
+                (c[0] + 8, c[1] - 8),
+                cv2.FONT_HERSHEY_SIMPLEX,
+                0.4,
+                TEXT,
+                1,
+                cv2.LINE_AA,
+            )

@@ -475,9 +475,12 @@ class World:
         _, labels, label = self._components(clearance)
         if near_to is not None:
             col, row = self.to_pixel(np.asarray(near_to)[:2]).astype(int)
-            label = int(
+            here = int(
                 labels[min(max(row, 0), self.shape[0] - 1), min(max(col, 0), self.shape[1] - 1)]
             )
+            # A point squeezed into a spot narrower than the clearance belongs to no region:
+            # then the largest region is the best guess of where it can get to.
+            label = here or label
         res = self.config.resolution
         flat = labels.ravel()
         ref = None if near_to is None else np.asarray(near_to, dtype=np.float64)[:2]

@@ -18,5 +18,5 @@ objects:
   - {name: box, center: [7.2, 3.8], size: [0.6, 0.6], aliases: [crate, package]}
   - {name: carpet, center: [2.6, 4.2], size: [2.0, 1.4], laser_visible: false, aliases: [rug, mat]}
 people:
-  - {name: Robin, id: 5}
-  - {name: Alex, id: 3}
+  - {name: Robin, id: 1}
+  - {name: Alex, id: 2}

@@ -1,0 +1,354 @@
+"""The crowd: pedestrians with ids, SFM or ORCA policies, goals renewed on arrival.
+
+Pedestrians are discs (radius ``PedestrianConfig.radius``) to the lidar and to collisions.
+A two-leg model would look more like a real scan, but it shows gaps a robot could "see
+through" yet never pass, and a tracker such as SPENCER reports one person per track, which
+is what the ``pedestrians`` observation gives; the disc is the body the robot must avoid.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+
+from lim2n.envs.orca import OrcaCrowd, segments_to_obstacles
+from lim2n.envs.sfm import SocialForceModel, SocialForceParams
+from lim2n.envs.types import FloatArray
+
+if TYPE_CHECKING:
+    from lim2n.envs.world import World
+
+PedPolicy = Literal["sfm", "orca"]
+
+
+@dataclass(frozen=True)
+class OrcaConfig:
+    """ORCA (van den Berg et al. 2011) settings, passed to RVO2."""
+
+    time_horizon: float = 2.0
+    """s over which ORCA keeps agents collision-free with each other."""
+    time_horizon_obst: float = 1.0
+    """s over which ORCA keeps agents clear of obstacles."""
+    neighbor_dist: float = 3.0
+    """m within which other agents are considered."""
+    max_neighbors: int = 10
+
+
+@dataclass(frozen=True)
+class PedestrianConfig:
+    """The simulated crowd (the paper trains with four; its Pedestrian Scenario has three)."""
+
+    count: int = 4
+    """Random pedestrians per episode (0 for none); reset options may place others."""
+    orca_fraction: float = 0.5
+    """Share of random pedestrians driven by ORCA; the rest follow the Social Force Model."""
+    radius: float = 0.25
+    """Body disc radius in m (shoulder half-width)."""
+    preferred_speed: float = 0.8
+    """Mean preferred walking speed in m/s (indoors, unhurried)."""
+    speed_std: float = 0.15
+    """Spread of preferred speeds in m/s (Gaussian, clipped to ``speed_range``)."""
+    speed_range: tuple[float, float] = (0.4, 1.3)
+    see_robot: bool = True
+    """Pedestrians avoid the robot (false: CrowdNav's "invisible robot" setting)."""
+    goal_tolerance: float = 0.4
+    """m from a goal at which a pedestrian takes its next goal."""
+    goal_timeout: float = 30.0
+    """s after which a pedestrian that has not reached its goal takes a new one."""
+    spawn_distance: float = 1.5
+    """Least distance in m between a random pedestrian's start and the robot's start."""
+    personal_space: float = 0.5
+    """Gap in m between robot and pedestrian bodies below which ``info`` flags an intrusion."""
+    sfm: SocialForceParams = field(default_factory=SocialForceParams)
+    orca: OrcaConfig = field(default_factory=OrcaConfig)
+
+    def __post_init__(self) -> None:
+        if self.count < 0:
+            raise ValueError(f"pedestrians.count must be >= 0, got {self.count}")
+        if not 0.0 <= self.orca_fraction <= 1.0:
+            raise ValueError(f"orca_fraction must be in [0, 1], got {self.orca_fraction}")
+        lo, hi = self.speed_range
+        if not 0 <= lo <= hi:
+            raise ValueError(
+                f"speed_range must be [min, max] m/s with 0 <= min <= max, got {[lo, hi]}"
+            )
+        if self.radius <= 0 or self.goal_tolerance <= 0 or self.goal_timeout <= 0:
+            raise ValueError("pedestrians radius, goal_tolerance and goal_timeout must be > 0")
+
+
+@dataclass
+class PedestrianSpec:
+    """One pedestrian placed by a scenario (``reset(options={"pedestrians": [...]})``)."""
+
+    id: int
+    position: FloatArray
+    route: list[FloatArray] = field(default_factory=list)
+    """Goals in order, looped; empty: random goals in free space."""
+    policy: PedPolicy = "sfm"
+    speed: float | None = None
+    name: str = ""
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str) -> PedestrianSpec:
+        """Validate a plain dict; errors name ``where`` and the field."""
+        known = {"id", "name", "position", "goal", "route", "policy", "speed"}
+        if not isinstance(data, dict):
+            raise ValueError(f"{where}: expected a mapping with id and position, got {data!r}")
+        for key in data:
+            if key not in known:
+                raise ValueError(f"{where}: unknown field {key!r}; expected any of {sorted(known)}")
+        pid = data.get("id")
+        if not isinstance(pid, int) or isinstance(pid, bool):
+            raise ValueError(f"{where}.id: expected an integer, got {pid!r}")
+        if "position" not in data:
+            raise ValueError(f"{where}: missing position: [x, y] (m)")
+        route = [data["goal"]] if "goal" in data else list(data.get("route") or [])
+        if "goal" in data and "route" in data:
+            raise ValueError(f"{where}: give goal or route, not both")
+        policy = data.get("policy", "sfm")
+        if policy not in ("sfm", "orca"):
+            raise ValueError(f"{where}.policy: expected 'sfm' or 'orca', got {policy!r}")
+        speed = data.get("speed")
+        if speed is not None and (
+            isinstance(speed, bool) or not isinstance(speed, int | float) or not 0 <= speed < 5
+        ):
+            raise ValueError(f"{where}.speed: expected a speed in m/s in [0, 5), got {speed!r}")
+        return cls(
+            id=pid,
+            position=_xy(data["position"], f"{where}.position"),
+            route=[_xy(p, f"{where}.route[{i}]") for i, p in enumerate(route)],
+            policy=policy,
+            speed=None if speed is None else float(speed),
+            name=str(data.get("name", "")),
+        )
+
+
+def _xy(value: Any, where: str) -> FloatArray:
+    try:
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: expected [x, y] in m, got {value!r}") from exc
+    if arr.shape[0] != 2 or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{where}: expected two finite numbers [x, y] in m, got {value!r}")
+    return arr
+
+
+class Crowd:
+    """The pedestrians of one env: state arrays, their motion models and goal keeping.
+
+    State is plain arrays (``positions``, ``velocities``, ``goals``, ...) indexed by slot;
+    ``ids`` gives each slot's integer id. SFM and ORCA pedestrians move simultaneously:
+    each model sees the others (and the robot, with ``see_robot``) at their pre-step state.
+    """
+
+    def __init__(self, config: PedestrianConfig | None = None) -> None:
+        self.config = config or PedestrianConfig()
+        self.sfm = SocialForceModel(self.config.sfm)
+        self.orca: OrcaCrowd | None = None
+        self._clear(0)
+
+    def _clear(self, n: int) -> None:
+        self.positions: FloatArray = np.zeros((n, 2))
+        self.velocities: FloatArray = np.zeros((n, 2))
+        self.goals: FloatArray = np.zeros((n, 2))
+        self.speeds: FloatArray = np.zeros(n)
+        self.radii: FloatArray = np.full(n, self.config.radius)
+        self.ids: np.ndarray = np.zeros(n, dtype=np.int64)
+        self.names: list[str] = [""] * n
+        self.is_orca: np.ndarray = np.zeros(n, dtype=bool)
+        self.routes: list[list[FloatArray]] = [[] for _ in range(n)]
+        self.route_index: np.ndarray = np.zeros(n, dtype=np.int64)
+        self.goal_age: FloatArray = np.zeros(n)
+        self.n_sfm = n
+        self._orca_others = np.zeros(0, dtype=np.int64)
+
+    def __len__(self) -> int:
+        return int(self.positions.shape[0])
+
+    def circles(self) -> FloatArray:
+        """The bodies as circles (n, 3): cx, cy, r — what the lidar sees."""
+        return np.ascontiguousarray(np.concatenate([self.positions, self.radii[:, None]], axis=1))
+
+    def index_of(self, pid: int) -> int:
+        """The slot of the pedestrian with id ``pid``."""
+        hits = np.flatnonzero(self.ids == pid)
+        if hits.size == 0:
+            raise KeyError(f"no pedestrian with id {pid}; ids here: {self.ids.tolist()}")
+        return int(hits[0])
+
+    def reset(
+        self,
+        rng: np.random.Generator,
+        world: World,
+        robot_xy: FloatArray,
+        specs: list[PedestrianSpec] | None = None,
+        names: dict[int, str] | None = None,
+        keep_clear: list[FloatArray] | None = None,
+    ) -> None:
+        """Place this episode's pedestrians: ``specs`` as given, then ``count`` random ones.
+
+        Random pedestrians start in free space at least ``spawn_distance`` from the robot
+        (and from each point in ``keep_clear``, e.g. the goal) and clear of each other; their
+        ids continue after the largest spec id, starting at 1.
+        """
+        cfg = self.config
+        specs = specs or []
+        ids = [s.id for s in specs]
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"reset option pedestrians: ids must be unique, got {ids}")
+        n = len(specs) + cfg.count
+        self._clear(n)
+        clearance = cfg.radius + 0.05
+        for i, s in enumerate(specs):
+            if not world.is_free(s.position, cfg.radius):
+                raise ValueError(
+                    f"reset option pedestrians[{i}] (id {s.id}): position "
+                    f"{s.position.round(3).tolist()} is not free space for a pedestrian of "
+                    f"radius {cfg.radius} m"
+                )
+            self.positions[i] = s.position
+            self.ids[i] = s.id
+            self.names[i] = s.name
+            self.is_orca[i] = s.policy == "orca"
+            self.speeds[i] = cfg.preferred_speed if s.speed is None else s.speed
+            self.routes[i] = s.route
+        next_id = max([0, *ids]) + 1
+        avoid = [np.asarray(robot_xy, dtype=np.float64)[:2], *(keep_clear or [])]
+        n_orca = round(cfg.orca_fraction * cfg.count)
+        for k in range(cfg.count):
+            i = len(specs) + k
+            self.positions[i] = self._spawn_point(rng, world, clearance, avoid, i)
+            self.ids[i] = next_id + k
+            self.is_orca[i] = k < n_orca
+            lo, hi = cfg.speed_range
+            self.speeds[i] = float(np.clip(rng.normal(cfg.preferred_speed, cfg.speed_std), lo, hi))
+        for i in range(n):
+            self.names[i] = self.names[i] or (names or {}).get(int(self.ids[i]), "")
+            self.goals[i] = self._next_goal(rng, world, i, first=True)
+        self._order_slots()
+        self.orca = None
+        if self.is_orca.any():
+            o = cfg.orca
+            self.orca = OrcaCrowd(
+                segments_to_obstacles(world.layout.segments),
+                time_horizon=o.time_horizon,
+                time_horizon_obst=o.time_horizon_obst,
+                neighbor_dist=o.neighbor_dist,
+                max_neighbors=o.max_neighbors,
+            )
+
+    def _order_slots(self) -> None:
+        """Put SFM pedestrians in the first slots and ORCA ones after (see :meth:`step`)."""
+        perm = np.argsort(self.is_orca, kind="stable")
+        for name in ("positions", "velocities", "goals", "speeds", "radii", "ids", "is_orca"):
+            setattr(self, name, getattr(self, name)[perm])
+        self.route_index = self.route_index[perm]
+        self.goal_age = self.goal_age[perm]
+        self.names = [self.names[i] for i in perm]
+        self.routes = [self.routes[i] for i in perm]
+        self.n_sfm = int((~self.is_orca).sum())
+        n = len(self)
+        # ORCA pedestrians' "others": the SFM slots, then the robot (dropped if unseen).
+        self._orca_others = np.concatenate([np.arange(self.n_sfm), [n]]).astype(np.int64)
+
+    def _spawn_point(
+        self,
+        rng: np.random.Generator,
+        world: World,
+        clearance: float,
+        avoid: list[FloatArray],
+        i: int,
+    ) -> FloatArray:
+        cfg = self.config
+        point = world.sample_free(rng, clearance)
+        for _ in range(100):
+            far = all(math.dist(point, a) >= cfg.spawn_distance for a in avoid)
+            apart = all(
+                math.dist(point, self.positions[j]) >= 2 * cfg.radius + 0.2 for j in range(i)
+            )
+            if far and apart:
+                break
+            point = world.sample_free(rng, clearance)
+        return point
+
+    def _next_goal(
+        self, rng: np.random.Generator, world: World, i: int, first: bool = False
+    ) -> FloatArray:
+        self.goal_age[i] = 0.0
+        route = self.routes[i]
+        if route:
+            if not first:
+                self.route_index[i] = (self.route_index[i] + 1) % len(route)
+            return route[int(self.route_index[i])]
+        # Random waypoints reachable from where the pedestrian stands.
+        return world.sample_free(
+            rng, self.config.radius + 0.05, near_to=self.positions[i], min_distance=2.0
+        )
+
+    def step(
+        self,
+        rng: np.random.Generator,
+        world: World,
+        dt: float,
+        robot_xy: FloatArray,
+        robot_velocity: FloatArray,
+        robot_radius: float,
+    ) -> None:
+        """Move every pedestrian by ``dt`` s and renew the goals of those that arrived."""
+        n = len(self)
+        if n == 0:
+            return
+        cfg = self.config
+        ns = self.n_sfm
+        # Bodies in slot order (SFM first, then ORCA), the robot last: each model's "others"
+        # are then one slice, or two joined.
+        bodies = np.empty((n + 1, 2))
+        bodies[:n] = self.positions
+        bodies[n] = robot_xy
+        vels = np.empty((n + 1, 2))
+        vels[:n] = self.velocities
+        vels[n] = robot_velocity
+        radii = np.empty(n + 1)
+        radii[:n] = self.radii
+        radii[n] = robot_radius
+        end = n + 1 if cfg.see_robot else n
+        new_pos = np.empty((n, 2))
+        new_vel = np.empty((n, 2))
+        if ns:
+            new_pos[:ns], new_vel[:ns] = self.sfm.step(
+                bodies[:ns],
+                vels[:ns],
+                self.goals[:ns],
+                self.speeds[:ns],
+                radii[:ns],
+                world.layout.segments,
+                dt,
+                bodies[ns:end],
+                vels[ns:end],
+                radii[ns:end],
+                validate=False,
+            )
+        if ns < n:
+            assert self.orca is not None
+            others = self._orca_others[: ns + end - n]
+            new_pos[ns:], new_vel[ns:] = self.orca.step(
+                bodies[ns:n],
+                vels[ns:n],
+                self.goals[ns:],
+                self.speeds[ns:],
+                radii[ns:n],
+                dt,
+                bodies[others],
+                vels[others],
+                radii[others],
+                validate=False,
+            )
+        self.positions = new_pos
+        self.velocities = new_vel
+        self.goal_age += dt
+        dist = np.hypot(*(self.goals - self.positions).T)
+        for i in np.flatnonzero((dist <= cfg.goal_tolerance) | (self.goal_age >= cfg.goal_timeout)):
+            self.goals[i] = self._next_goal(rng, world, int(i))
