@@ -92,11 +92,13 @@ def bench_env(seconds: float, pedestrians: int) -> dict[str, float]:
     cfg = {"pedestrians": {"count": pedestrians}}
     env = gym.make("lim2n/Nav-v0", config=cfg)
     env.reset(seed=0)
-    env.action_space.seed(0)
+    # Random actions drawn up front: the figure is the env's cost, not the sampler's.
+    actions = np.random.default_rng(0).uniform(-1, 1, (4096, 2)).astype(np.float32)
     state = {"episodes": 0, "steps": 0}
 
     def step() -> None:
-        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        action = actions[state["steps"] % len(actions)]
+        _, _, terminated, truncated, _ = env.step(action)
         state["steps"] += 1
         if terminated or truncated:
             state["episodes"] += 1

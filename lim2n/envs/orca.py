@@ -226,13 +226,16 @@ class OrcaCrowd:
         """
         pos = np.asarray(positions, dtype=np.float64)
         delta = np.asarray(goals, dtype=np.float64) - pos
-        dist = np.hypot(delta[:, 0], delta[:, 1])
-        speed = np.broadcast_to(np.asarray(preferred_speeds, dtype=np.float64), dist.shape)
+        dist = np.sqrt(delta[:, 0] ** 2 + delta[:, 1] ** 2)
+        speed = np.asarray(preferred_speeds, dtype=np.float64)
         if self.arrival_radius > 0.0:
             speed = speed * np.minimum(1.0, dist / self.arrival_radius)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            scale = np.where(dist > 1e-12, speed / np.maximum(dist, 1e-12), 0.0)
-        pref: FloatArray = (delta * scale[:, None]) @ self._rot
+        # At the goal itself (dist ~ 0) the preferred velocity is zero, not 0/0.
+        scale = speed * (dist > 1e-12) / np.maximum(dist, 1e-12)
+        vx = delta[:, 0] * scale
+        vy = delta[:, 1] * scale
+        (c, ms), (sn, _) = self._rot
+        pref: FloatArray = np.stack([vx * c + vy * sn, vx * ms + vy * c], axis=1)
         return pref
 
     def step(
@@ -305,10 +308,13 @@ class OrcaCrowd:
         max_speed = np.concatenate(
             (vpref * self.max_speed_factor, np.hypot(ovel[:, 0], ovel[:, 1]) + 1e-3)
         )
-        for i in np.flatnonzero(radius != self._radius).tolist():
-            sim.set_agent_radius(i, float(radius[i]))
-        for i in np.flatnonzero(max_speed != self._max_speed).tolist():
-            sim.set_agent_max_speed(i, float(max_speed[i]))
+        # Setters cross into C++ one agent at a time: only call them for what changed.
+        if not np.array_equal(radius, self._radius):
+            for i in np.flatnonzero(radius != self._radius).tolist():
+                sim.set_agent_radius(i, float(radius[i]))
+        if not np.array_equal(max_speed, self._max_speed):
+            for i in np.flatnonzero(max_speed != self._max_speed).tolist():
+                sim.set_agent_max_speed(i, float(max_speed[i]))
         self._radius = radius
         self._max_speed = max_speed
         vel_list = all_vel.tolist()

@@ -21,7 +21,6 @@ the laser and are not obstacles to the physics.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -363,13 +362,13 @@ class World:
     ) -> np.ndarray:
         shift = 4  # sub-pixel precision for OpenCV's integer drawing
         scale = float(1 << shift)
-        for poly in polygons:
-            pts = np.round(self.to_pixel(poly) * scale).astype(np.int32)
-            cv2.fillPoly(img, [pts], 255, lineType=cv2.LINE_8, shift=shift)
-        for s in segments:
-            a = np.round(self.to_pixel(s[:2]) * scale).astype(np.int32)
-            b = np.round(self.to_pixel(s[2:]) * scale).astype(np.int32)
-            cv2.line(img, (int(a[0]), int(a[1])), (int(b[0]), int(b[1])), 255, 1, cv2.LINE_8, shift)
+        if polygons:
+            pts = [np.round(self.to_pixel(p) * scale).astype(np.int32) for p in polygons]
+            cv2.fillPoly(img, pts, 255, lineType=cv2.LINE_8, shift=shift)
+        if len(segments):
+            ends = np.round(self.to_pixel(segments.reshape(-1, 2)) * scale).astype(np.int32)
+            for a, b in ends.reshape(-1, 2, 2).tolist():
+                cv2.line(img, a, b, 255, 1, cv2.LINE_8, shift)
         return img
 
     def _clearance(self, occupancy: np.ndarray) -> FloatArray:
@@ -385,20 +384,12 @@ class World:
         segments = self.static_segments
         squares: list[FloatArray] = []
         lines: list[FloatArray] = []
-        if randomize:
-            for _ in range(cfg.num_squares):
-                side = rng.uniform(*cfg.square_size)
-                sq = self._place(rng, segments, _square_candidates(side))
-                if sq is not None:
-                    squares.append(sq)
-                    segments = np.concatenate([segments, polygon_segments(sq)])
-            for _ in range(cfg.num_segments):
-                length = rng.uniform(*cfg.segment_length)
-                line = self._place(rng, segments, _line_candidates(length))
-                if line is not None:
-                    lines.append(line.reshape(4))
-                    segments = np.concatenate([segments, line.reshape(1, 4)])
-        rand_segs = np.array(lines, dtype=np.float64).reshape(-1, 4)
+        if randomize and cfg.num_squares + cfg.num_segments:
+            squares, lines = self._random_obstacles(rng)
+            segments = np.concatenate(
+                [segments, *(polygon_segments(sq) for sq in squares), np.reshape(lines, (-1, 4))]
+            )
+        rand_segs = np.asarray(lines, dtype=np.float64).reshape(-1, 4)
         self.layout = Layout(np.ascontiguousarray(segments), squares, rand_segs)
         if squares or lines:
             self.occupancy = self._draw(self._static_raster.copy(), rand_segs, squares)
@@ -409,31 +400,47 @@ class World:
         self._labels.clear()
         return self.layout
 
-    def _place(
-        self,
-        rng: np.random.Generator,
-        segments: FloatArray,
-        make: Callable[[np.random.Generator, FloatArray], FloatArray],
-        tries: int = 64,
-    ) -> FloatArray | None:
-        """An obstacle at least ``obstacle_gap`` from everything, or None after ``tries``.
+    def _random_obstacles(
+        self, rng: np.random.Generator, tries: int = 64
+    ) -> tuple[list[FloatArray], list[FloatArray]]:
+        """This episode's squares and segments, each ``obstacle_gap`` from everything.
 
-        ``make(rng, centres)`` turns centres (k, 2) into candidate shapes (k, corners, 2);
-        all candidates are drawn at once and the first that fits is kept.
+        All candidates (``tries`` per obstacle) are drawn at once; a compiled pass then keeps,
+        in order, the first candidate of each obstacle that fits. An obstacle with no fitting
+        candidate is left out: a crowded map gets fewer random obstacles rather than a stall.
         """
+        cfg = self.config
+        n_sq, n_seg = cfg.num_squares, cfg.num_segments
+        n = n_sq + n_seg
         cells = self._seed_cells
         if cells.size == 0:
-            return None
-        picked = cells[rng.integers(cells.size, size=tries)]
+            return [], []
+        picked = cells[rng.integers(cells.size, size=(n, tries))]
         rows, cols = np.divmod(picked, self.shape[1])
         res = self.config.resolution
-        centres = self.to_metres(cols, rows) + rng.uniform(-0.5, 0.5, (tries, 2)) * res
-        shapes = make(rng, centres)
+        centres = self.to_metres(cols, rows) + rng.uniform(-0.5, 0.5, (n, tries, 2)) * res
+        angle = np.empty((n, tries))
+        angle[:n_sq] = rng.uniform(0, math.pi / 2, (n_sq, tries))
+        angle[n_sq:] = rng.uniform(0, math.pi, (n_seg, tries))
+        half = np.empty(n)
+        half[:n_sq] = rng.uniform(*cfg.square_size, n_sq) / 2
+        half[n_sq:] = rng.uniform(*cfg.segment_length, n_seg) / 2
+        # Squares: corners at (+-h, +-h) turned by the angle; segments: (+-h, 0), repeated
+        # so every shape has four corners (the compiled pass uses only the first two).
+        local = np.zeros((n, 4, 2))
+        local[:n_sq] = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], np.float64)
+        local[n_sq:] = np.array([[-1, 0], [1, 0], [1, 0], [-1, 0]], np.float64)
+        local *= half[:, None, None]
+        c, sn = np.cos(angle)[..., None], np.sin(angle)[..., None]
+        lx, ly = local[:, None, :, 0], local[:, None, :, 1]
+        shapes = np.stack([c * lx - sn * ly, sn * lx + c * ly], axis=-1) + centres[:, :, None, :]
         size = np.array([self.map.width, self.map.height])
-        inside = np.all((shapes >= 0) & (shapes <= size), axis=(1, 2))
-        first = _first_fit(shapes, inside, segments, self.config.obstacle_gap)
-        # None on a crowded map: fewer random obstacles this episode rather than a stall.
-        return None if first < 0 else np.ascontiguousarray(shapes[first])
+        inside = np.all((shapes >= 0) & (shapes <= size), axis=(2, 3))
+        corners = np.array([4] * n_sq + [2] * n_seg, dtype=np.int64)
+        chosen = _place_all(shapes, corners, inside, self.static_segments, cfg.obstacle_gap)
+        squares = [shapes[k, chosen[k]].copy() for k in range(n_sq) if chosen[k] >= 0]
+        lines = [shapes[k, chosen[k], :2].copy() for k in range(n_sq, n) if chosen[k] >= 0]
+        return squares, lines
 
     def is_free(self, xy: FloatArray, clearance: float) -> bool:
         """Whether ``xy`` lies in free space with at least ``clearance`` m to every obstacle."""
@@ -513,45 +520,40 @@ class World:
         )
 
 
-def _square_candidates(side: float) -> Callable[[np.random.Generator, FloatArray], FloatArray]:
-    def make(rng: np.random.Generator, centres: FloatArray) -> FloatArray:
-        yaw = rng.uniform(0, math.pi / 2, centres.shape[0])
-        corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], np.float64) * (side / 2)
-        c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-        x = c * corners[None, :, 0] - s * corners[None, :, 1]
-        y = s * corners[None, :, 0] + c * corners[None, :, 1]
-        return np.stack([x, y], axis=-1) + centres[:, None, :]
-
-    return make
-
-
-def _line_candidates(length: float) -> Callable[[np.random.Generator, FloatArray], FloatArray]:
-    def make(rng: np.random.Generator, centres: FloatArray) -> FloatArray:
-        a = rng.uniform(0, math.pi, centres.shape[0])
-        d = 0.5 * length * np.stack([np.cos(a), np.sin(a)], axis=-1)
-        return np.stack([centres - d, centres + d], axis=1)
-
-    return make
-
-
 @njit(cache=True, nogil=True)
-def _first_fit(shapes: FloatArray, ok: np.ndarray, segments: FloatArray, gap: float) -> int:
-    """Index of the first candidate whose edges all keep ``gap`` from ``segments``; -1 if none."""
+def _place_all(
+    shapes: FloatArray, corners: np.ndarray, ok: np.ndarray, static: FloatArray, gap: float
+) -> np.ndarray:
+    """For each obstacle in order, the first candidate whose edges keep ``gap`` from the
+    static segments and from the obstacles already placed; -1 where none does."""
+    n, tries = shapes.shape[0], shapes.shape[1]
+    placed = np.empty((static.shape[0] + 4 * n, 4))
+    placed[: static.shape[0]] = static
+    count = static.shape[0]
+    chosen = np.full(n, -1, dtype=np.int64)
     edge = np.empty(4)
-    for k in range(shapes.shape[0]):
-        if not ok[k]:
-            continue
-        n = shapes.shape[1]
-        n_edges = n if n > 2 else 1  # a polygon closes; a 2-point line is one segment
-        fits = True
-        for e in range(n_edges):
-            edge[0] = shapes[k, e, 0]
-            edge[1] = shapes[k, e, 1]
-            edge[2] = shapes[k, (e + 1) % n, 0]
-            edge[3] = shapes[k, (e + 1) % n, 1]
-            if segment_segments_distance(edge, segments) < gap:
-                fits = False
+    for k in range(n):
+        m = corners[k]
+        n_edges = m if m > 2 else 1  # a polygon closes; a 2-point line is one segment
+        for t in range(tries):
+            if not ok[k, t]:
+                continue
+            fits = True
+            for e in range(n_edges):
+                edge[0] = shapes[k, t, e, 0]
+                edge[1] = shapes[k, t, e, 1]
+                edge[2] = shapes[k, t, (e + 1) % m, 0]
+                edge[3] = shapes[k, t, (e + 1) % m, 1]
+                if segment_segments_distance(edge, placed[:count]) < gap:
+                    fits = False
+                    break
+            if fits:
+                chosen[k] = t
+                for e in range(n_edges):
+                    placed[count, 0] = shapes[k, t, e, 0]
+                    placed[count, 1] = shapes[k, t, e, 1]
+                    placed[count, 2] = shapes[k, t, (e + 1) % m, 0]
+                    placed[count, 3] = shapes[k, t, (e + 1) % m, 1]
+                    count += 1
                 break
-        if fits:
-            return k
-    return -1
+    return chosen
