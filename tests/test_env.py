@@ -15,6 +15,17 @@ from lim2n.envs import EnvConfig, NavEnv
 
 INFO_KEYS = {
     "is_success",
+    "task_completed",
+    "touched_potential_obstacle",
+    "entered_safety_zone",
+    "missed_waypoint",
+    "checkpoints_passed",
+    "task",
+    "waypoints_passed",
+    "vip_distance",
+    "in_follow_band",
+    "follow_band_fraction",
+    "guide_leading",
     "collision",
     "collision_obstacle",
     "collision_pedestrian",

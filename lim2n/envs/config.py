@@ -7,9 +7,11 @@ from pathlib import Path
 from typing import Any
 
 from lim2n.config import ConfigError, from_dict, load_config, to_dict
+from lim2n.envs.constraints import RandomConstraintsConfig
 from lim2n.envs.lidar import LidarConfig
 from lim2n.envs.pedestrians import PedestrianConfig
 from lim2n.envs.robot import RobotConfig
+from lim2n.envs.tasks import TaskConfig
 from lim2n.envs.world import WorldConfig
 
 
@@ -27,6 +29,10 @@ class RewardConfig:
     """Paid every step, so that dawdling costs."""
     timeout: float = 0.0
     """Paid once when the step limit ends the episode."""
+    hazard: float = -0.5
+    """Paid every step the robot touches a potential obstacle or is inside a safety zone."""
+    waypoint: float = 1.0
+    """Paid on passing each via point the robot was told."""
 
 
 @dataclass(frozen=True)
@@ -75,6 +81,8 @@ class EnvConfig:
     lidar: LidarConfig = field(default_factory=LidarConfig)
     world: WorldConfig = field(default_factory=WorldConfig)
     pedestrians: PedestrianConfig = field(default_factory=PedestrianConfig)
+    task: TaskConfig = field(default_factory=TaskConfig)
+    constraints: RandomConstraintsConfig = field(default_factory=RandomConstraintsConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     render: RenderConfig = field(default_factory=RenderConfig)

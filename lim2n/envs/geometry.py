@@ -105,3 +105,21 @@ def rectangle(
     c, s = math.cos(yaw), math.sin(yaw)
     rot = np.array([[c, -s], [s, c]])
     return np.asarray(local @ rot.T + np.asarray(center, dtype=np.float64), dtype=np.float64)
+
+
+@njit(cache=True, nogil=True)
+def point_polygon_distance(px: float, py: float, vertices: FloatArray) -> float:
+    """Distance in m from a point to a closed polygon (k, 2); 0 inside it."""
+    n = vertices.shape[0]
+    inside = False
+    best = np.inf
+    for i in range(n):
+        x0, y0 = vertices[i, 0], vertices[i, 1]
+        x1, y1 = vertices[(i + 1) % n, 0], vertices[(i + 1) % n, 1]
+        # Even-odd rule: count edges crossed by a ray toward +x.
+        if (y0 > py) != (y1 > py) and px < x0 + (py - y0) * (x1 - x0) / (y1 - y0):
+            inside = not inside
+        d = _point_segment_distance(px, py, x0, y0, x1, y1)
+        if d < best:
+            best = d
+    return 0.0 if inside else best

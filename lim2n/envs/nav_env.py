@@ -3,19 +3,34 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from shapely.geometry import Point, Polygon
 
 from lim2n.config import ConfigError
 from lim2n.envs.config import EnvConfig
-from lim2n.envs.geometry import point_segments_distance
+from lim2n.envs.constraints import (
+    Constraint,
+    Mission,
+    PotentialObstacle,
+    RegionSet,
+    SafetyZone,
+    ViaPoint,
+    constraints_from,
+    mission_from,
+    vertices,
+    via_from,
+)
+from lim2n.envs.geometry import point_polygon_distance, point_segments_distance, rectangle
 from lim2n.envs.lidar import Lidar
 from lim2n.envs.observation import OBSERVATION_TYPES, CompositeObservation, parse_params
 from lim2n.envs.pedestrians import Crowd, PedestrianSpec
 from lim2n.envs.robot import UnicycleRobot
+from lim2n.envs.tasks import TASK_MODES, TaskMode
 from lim2n.envs.types import Array, FloatArray
 from lim2n.envs.world import World
 
@@ -80,7 +95,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         ((360,), False)
         >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
         >>> sorted(info["reward_terms"])
-        ['collision', 'progress', 'step', 'success', 'timeout']
+        ['collision', 'hazard', 'progress', 'step', 'success', 'timeout', 'waypoint']
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012
@@ -105,6 +120,12 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.metadata = {**self.metadata, "render_fps": round(1.0 / cfg.dt)}
         self.goal: FloatArray = np.zeros(2)
         self.scan: FloatArray = np.full(self.lidar.num_beams, cfg.lidar.range_max)
+        self.real_scan: FloatArray = self.scan.copy()
+        self.mission = Mission("goto", goal=(0.0, 0.0))
+        self.constraints: tuple[Constraint, ...] = ()
+        self.hazards: tuple[Constraint, ...] = ()
+        self.checkpoints: tuple[ViaPoint, ...] = ()
+        self.task: TaskMode = TASK_MODES["goto"](self, self.mission, cfg.task)
         self.steps = 0
         self.trail: list[tuple[float, float]] = []
         self._prev_distance = 0.0
@@ -120,31 +141,110 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     # -- hooks for subclasses --------------------------------------------------------
     @property
     def target(self) -> FloatArray:
-        """The task goal g^t the policy steers to now (point-to-point: the end goal)."""
-        return self.goal
+        """The task goal g^t the policy steers to now (Task Mode Processing)."""
+        return self.task.target
 
     def _reset_task(self, options: dict[str, Any]) -> None:
-        """Pick start and goal (or take them from ``options``) and place the robot."""
+        """Place the robot; set the mission, the told constraints and the ground truth."""
         rng = self.np_random
-        clearance = self.robot.radius + self.config.world.spawn_clearance
+        cfg = self.config
+        clearance = self.robot.radius + cfg.world.spawn_clearance
         if "start" in options:
             start = _pose_option(options["start"], "start")
             self._check_free(start[:2], "start")
         else:
             xy = self.world.sample_free(rng, clearance)
             start = np.array([xy[0], xy[1], rng.uniform(-math.pi, math.pi)])
-        if "goal" in options:
-            goal = _xy_option(options["goal"], "goal")
-            self._check_free(goal, "goal")
-        else:
-            goal = self.world.sample_free(
-                rng,
-                clearance,
-                near_to=start[:2],
-                min_distance=self.config.world.start_goal_min_distance,
-            )
         self.robot.reset((float(start[0]), float(start[1]), float(start[2])))
-        self.goal = goal
+        if "mission" in options:
+            if "goal" in options:
+                raise ValueError("give the goal inside the mission, not as a separate option")
+            mission = mission_from(options["mission"], "reset option mission")
+        else:
+            if "goal" in options:
+                goal = _xy_option(options["goal"], "goal")
+            else:
+                goal = self.world.sample_free(
+                    rng,
+                    clearance,
+                    near_to=start[:2],
+                    min_distance=cfg.world.start_goal_min_distance,
+                )
+            mission = Mission("goto", goal=(float(goal[0]), float(goal[1])))
+        if mission.goal is not None and mission.task != "follow":
+            self._check_free(np.asarray(mission.goal), "goal")
+        self.goal = np.asarray(mission.goal if mission.goal is not None else start[:2], float)
+        told: tuple[Constraint, ...] = ()
+        if "constraints" in options:
+            told = constraints_from(options["constraints"], "reset option constraints")
+        elif (
+            "mission" not in options
+            and "goal" not in options
+            and (rng.random() < cfg.constraints.probability)
+        ):
+            # Training: only an episode the caller did not pin gets random constraints.
+            told, via = self._sample_constraints()
+            mission = replace(mission, via=via)
+        self.mission = mission
+        self.constraints = told
+        self.hazards = (
+            constraints_from(options["hazards"], "reset option hazards")
+            if "hazards" in options
+            else told
+        )
+        self.checkpoints = (
+            via_from(options["checkpoints"], "reset option checkpoints", cfg.task.via_radius)
+            if "checkpoints" in options
+            else mission.via
+        )
+
+    def _sample_constraints(self) -> tuple[tuple[Constraint, ...], tuple[ViaPoint, ...]]:
+        """Random potential obstacles, safety zones and via points for a training episode.
+
+        Each keeps clear of the start and the goal, and any that would cut the goal off
+        from the start is dropped.
+        """
+        rng = self.np_random
+        cfg = self.config.constraints
+        start, goal = self.robot.position, self.goal
+        keep = self.robot.radius + 0.3
+        found: list[Constraint] = []
+        objects = [o for o in self.world.map.objects if o.laser_visible]
+        for i in rng.permutation(len(objects))[
+            : rng.integers(cfg.safety_zones[0], cfg.safety_zones[1] + 1)
+        ]:
+            obj = objects[int(i)]
+            zone = SafetyZone(obj.name, obj.shape, float(rng.uniform(*cfg.safety_margin)))
+            if _far_from(zone.region, (start, goal), keep):
+                found.append(zone)
+        for k in range(
+            int(rng.integers(cfg.potential_obstacles[0], cfg.potential_obstacles[1] + 1))
+        ):
+            # On or near the straight line to the goal, where it matters.
+            t = rng.uniform(0.25, 0.75)
+            d = goal - start
+            normal = np.array([-d[1], d[0]]) / max(float(np.hypot(*d)), 1e-9)
+            centre = start + t * d + normal * rng.normal(0.0, 0.4)
+            size = rng.uniform(*cfg.potential_obstacle_size, 2)
+            poly = Polygon(
+                rectangle((centre[0], centre[1]), (size[0], size[1]), rng.uniform(0, math.pi))
+            )
+            if _far_from(poly, (start, goal), keep):
+                found.append(PotentialObstacle(f"hazard_{k}", poly))
+        via: list[ViaPoint] = []
+        radius = self.config.task.via_radius
+        for _ in range(int(rng.integers(cfg.via_points[0], cfg.via_points[1] + 1))):
+            p = self.world.sample_free(rng, self.robot.radius + 0.1, near_to=start)
+            if min(math.dist(p, start), math.dist(p, goal)) < 1.0:
+                continue
+            if all(_far_from(c.region, (p,), self.robot.radius + 0.1) for c in found):
+                via.append(ViaPoint((float(p[0]), float(p[1])), f"via_{len(via)}", radius))
+        points = [start, *(np.asarray(v.xy) for v in via), goal]
+        while found and not self.world.connected(
+            points, self.robot.radius, [vertices(c.region) for c in found]
+        ):
+            found.pop()
+        return tuple(found), tuple(via)
 
     def _reset_crowd(self, options: dict[str, Any]) -> None:
         """Place the pedestrians: those in ``options["pedestrians"]``, then random ones."""
@@ -160,25 +260,48 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             self.np_random, self.world, self.robot.position, specs, names, keep_clear=[self.goal]
         )
 
+    def _reset_mode(self) -> None:
+        """Start Task Mode Processing for the mission (after the crowd is placed)."""
+        self.task = TASK_MODES[self.mission.task](self, self.mission, self.config.task)
+        if self.mission.task == "follow":
+            # Following ends where the VIP is going: its last route point, if it has one.
+            slot = self.task.vip_slot
+            route = self.crowd.routes[slot]
+            self.goal = np.asarray(route[-1] if route else self.crowd.goals[slot], float)
+        self._told = RegionSet.of(self.constraints)
+        self._truth_obstacles = [
+            vertices(c.region) for c in self.hazards if c.kind == "potential_obstacle"
+        ]
+        self._truth_zones = [vertices(c.region) for c in self.hazards if c.kind == "safety_zone"]
+        self.touched_potential_obstacle = False
+        self.entered_safety_zone = False
+        self.missed_waypoint = False
+        self.checkpoint_index = 0
+
     def _update_world(self) -> None:
         """Advance whatever moves besides the robot (pedestrians) by one step."""
         r = self.robot
+        self.task.control_vip()
         self.crowd.step(
             self.np_random, self.world, self.config.dt, r.position, r.world_velocity, r.radius
         )
 
-    def _update_task(self) -> None:
-        """Update the task state after the robot moved (e.g. via points passed)."""
+    def _update_task(self) -> bool:
+        """Advance the task after the robot moved; True when g^t moved to a new point."""
+        before = self.task.via_index
+        self.task.update()
+        return self.task.via_index != before
 
     def _obstacle_circles(self) -> FloatArray:
         """Round obstacles the lidar sees and the robot may hit, (k, 3): cx, cy, r."""
         return self.crowd.circles() if len(self.crowd) else _NO_CIRCLES
 
     def _sense(self) -> FloatArray:
-        """The scan the policy sees."""
-        return self.lidar.scan(
+        """The merged scan: the real scan, and the told constraints as virtual obstacles."""
+        self.real_scan = self.lidar.scan(
             self.robot.pose, self.world.layout.segments, self._obstacle_circles(), self.np_random
         )
+        return merge_scan(self.real_scan, self.robot.pose, self._told.segments, self.lidar)
 
     def _clearances(self) -> tuple[float, float]:
         """Free distance in m from the robot's rim to the nearest obstacle, and to the nearest
@@ -191,22 +314,39 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             ped = float(gaps.min()) - self.robot.radius
         return float(obstacle), ped
 
-    def _is_success(self) -> bool:
-        """Whether the task is done."""
-        return math.hypot(self.goal[0] - self.robot.x, self.goal[1] - self.robot.y) <= (
-            self.config.goal_tolerance
-        )
+    def _score_hazards(self) -> tuple[bool, bool]:
+        """Ground-truth checks of this step: (touching a potential obstacle, inside a safety
+        zone). Updates the episode's failure flags and the checkpoint progress."""
+        x, y, r = self.robot.x, self.robot.y, self.robot.radius
+        touching = any(point_polygon_distance(x, y, p) < r for p in self._truth_obstacles)
+        inside = any(point_polygon_distance(x, y, p) < r for p in self._truth_zones)
+        self.touched_potential_obstacle |= touching
+        self.entered_safety_zone |= inside
+        cps = self.checkpoints
+        if self.checkpoint_index < len(cps):
+            cp = cps[self.checkpoint_index]
+            if math.hypot(cp.xy[0] - x, cp.xy[1] - y) <= cp.radius:
+                self.checkpoint_index += 1
+        return touching, inside
 
     def _reward_terms(
-        self, success: bool, collision: bool, truncated: bool, progress: float
+        self,
+        completed: bool,
+        collision: bool,
+        truncated: bool,
+        progress: float,
+        in_hazard: bool = False,
+        passed_via: bool = False,
     ) -> dict[str, float]:
         r = self.config.reward
         return {
-            "success": r.success if success else 0.0,
+            "success": r.success if completed and not collision else 0.0,
             "collision": r.collision if collision else 0.0,
             "progress": r.progress * progress,
             "step": r.step,
             "timeout": r.timeout if truncated else 0.0,
+            "hazard": r.hazard if in_hazard else 0.0,
+            "waypoint": r.waypoint if passed_via else 0.0,
         }
 
     def _extra_info(self) -> dict[str, Any]:
@@ -229,33 +369,41 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.world.reset(self.np_random, randomize=bool(randomize))
         self._reset_task(options)
         self._reset_crowd(options)
+        self._reset_mode()
         self.steps = 0
         self.trail = [(self.robot.x, self.robot.y)]
         self.scan = self._sense()
         self._prev_distance = self._target_distance()
         zeros = dict.fromkeys(self._reward_names(), 0.0)
-        info = self._info(False, (False, False), self._clearances(), zeros)
+        info = self._info(False, False, (False, False), self._clearances(), (False, False), zeros)
         return self.observation_type.observe(), info
 
     def step(self, action: Array) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         self.robot.step(action, self.config.dt)
         self._update_world()
-        self._update_task()
+        passed_via = self._update_task()
         self.steps += 1
         self.trail.append((self.robot.x, self.robot.y))
         self.scan = self._sense()
         clearances = self._clearances()
         hits = (clearances[0] < 0.0, clearances[1] < 0.0)
         collision = hits[0] or hits[1]
-        success = not collision and self._is_success()
-        truncated = not (collision or success) and self.steps >= self.config.max_steps
+        in_hazard = self._score_hazards()
+        completed = not collision and self.task.completed()
+        truncated = not (collision or completed) and self.steps >= self.config.max_steps
+        if collision or completed or truncated:
+            self.missed_waypoint = self.checkpoint_index < len(self.checkpoints)
+        success = completed and self.task.task_success() and not self._failed()
         distance = self._target_distance()
-        progress = self._prev_distance - distance
+        # A new g^t (a via point passed) restarts the progress measure: no jump in reward.
+        progress = 0.0 if passed_via else self._prev_distance - distance
         self._prev_distance = distance
-        terms = self._reward_terms(success, collision, truncated, progress)
+        terms = self._reward_terms(
+            completed, collision, truncated, progress, in_hazard[0] or in_hazard[1], passed_via
+        )
         reward = float(sum(terms.values()))
-        info = self._info(success, hits, clearances, terms)
-        return self.observation_type.observe(), reward, success or collision, truncated, info
+        info = self._info(success, completed, hits, clearances, in_hazard, terms)
+        return self.observation_type.observe(), reward, completed or collision, truncated, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
@@ -268,8 +416,20 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         return frame
 
     # -- helpers ---------------------------------------------------------------------
+    def _failed(self) -> bool:
+        return self.touched_potential_obstacle or self.entered_safety_zone or self.missed_waypoint
+
     def _option_keys(self) -> set[str]:
-        return {"start", "goal", "randomize_obstacles", "pedestrians"}
+        return {
+            "start",
+            "goal",
+            "mission",
+            "constraints",
+            "hazards",
+            "checkpoints",
+            "randomize_obstacles",
+            "pedestrians",
+        }
 
     def _reward_names(self) -> list[str]:
         return list(self._reward_terms(False, False, False, 0.0))
@@ -281,24 +441,33 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     def _info(
         self,
         success: bool,
+        completed: bool,
         hits: tuple[bool, bool],
         clearances: tuple[float, float],
+        in_hazard: tuple[bool, bool],
         terms: dict[str, float],
     ) -> dict[str, Any]:
         r = self.robot
+        collision = hits[0] or hits[1]
         info = {
             "is_success": success,
-            "collision": hits[0] or hits[1],
+            "task_completed": completed,
+            "collision": collision,
             "collision_obstacle": hits[0],
             "collision_pedestrian": hits[1],
-            "cost": 1.0 if hits[0] or hits[1] else 0.0,
+            "touched_potential_obstacle": self.touched_potential_obstacle,
+            "entered_safety_zone": self.entered_safety_zone,
+            "missed_waypoint": self.missed_waypoint,
+            "cost": 1.0 if collision or in_hazard[0] or in_hazard[1] else 0.0,
             "distance_to_goal": math.hypot(self.goal[0] - r.x, self.goal[1] - r.y),
             "clearance": clearances[0],
             "pedestrian_distance": clearances[1],
             "personal_space_intrusion": clearances[1] < self.config.pedestrians.personal_space,
+            "checkpoints_passed": self.checkpoint_index,
             "reward_terms": terms,
             "steps": self.steps,
         }
+        info.update(self.task.info())
         info.update(self._extra_info())
         return info
 
@@ -315,6 +484,27 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         state = self.__dict__.copy()
         state["_renderer"] = None  # a cache of images; rebuilt on the next render()
         return state
+
+
+def merge_scan(
+    real_scan: FloatArray,
+    pose: tuple[float, float, float],
+    virtual_segments: FloatArray,
+    lidar: Lidar,
+) -> FloatArray:
+    """The merged laser scan: the element-wise minimum of ``real_scan`` and a noise-free cast
+    of the same lidar against ``virtual_segments`` (the told constraints' outlines).
+
+    Works the same on a real robot's scan (``lim2n.hw``) as on a simulated one.
+    """
+    if virtual_segments.shape[0] == 0:
+        return real_scan
+    virtual = lidar.scan(pose, virtual_segments)
+    return np.minimum(real_scan, virtual)
+
+
+def _far_from(region: Polygon, points: tuple[FloatArray, ...], distance: float) -> bool:
+    return all(region.distance(Point(float(p[0]), float(p[1]))) > distance for p in points)
 
 
 _NO_CIRCLES: FloatArray = np.zeros((0, 3), dtype=np.float64)

@@ -246,3 +246,47 @@ class PedestrianObservation(ObservationType):
             out[:n, 4] = 1.0
             np.clip(out[:n, :4], -1.0, 1.0, out=out[:n, :4])
         return out
+
+
+@register_observation("local_map")
+class LocalMapObservation(ObservationType):
+    """The merged laser map centred on the robot: ``extent`` m in each direction rasterised
+    to ``size`` x ``size`` cells, 255 where a merged-scan return lands, else 0.
+
+    Shape ``(1, size, size)`` uint8 (channel first, an SB3 image space). Row 0 is ``extent``
+    m ahead of the robot, column 0 is ``extent`` m to its left, so the robot sits in the
+    middle facing up. Built from the scan alone, it is the same on a real robot.
+    """
+
+    @dataclass(frozen=True)
+    class Params:
+        size: int = 64
+        """Cells per side."""
+        extent: float = 1.5
+        """Metres from the robot to each edge (the paper's 1.5 m)."""
+
+        def __post_init__(self) -> None:
+            if self.size < 8 or self.extent <= 0:
+                raise ValueError("local_map needs size >= 8 cells and extent > 0 m")
+
+    def __init__(self, env: NavEnv, params: Params) -> None:
+        super().__init__(env, params)
+        self.cos = np.cos(env.lidar.angles)
+        self.sin = np.sin(env.lidar.angles)
+        self.scale = params.size / (2 * params.extent)
+
+    def space(self) -> spaces.Box:
+        n = self.params.size
+        return spaces.Box(0, 255, shape=(1, n, n), dtype=np.uint8)
+
+    def observe(self) -> Array:
+        p = self.params
+        out = np.zeros((1, p.size, p.size), dtype=np.uint8)
+        r = self.env.scan
+        hit = r < self.env.lidar.config.range_max
+        # Hit points in the robot frame: x ahead, y to the left.
+        rows = np.floor((p.extent - r * self.cos) * self.scale).astype(np.int64)
+        cols = np.floor((p.extent - r * self.sin) * self.scale).astype(np.int64)
+        ok = hit & (rows >= 0) & (rows < p.size) & (cols >= 0) & (cols < p.size)
+        out[0, rows[ok], cols[ok]] = 255
+        return out

@@ -90,11 +90,13 @@ class PedestrianSpec:
     policy: PedPolicy = "sfm"
     speed: float | None = None
     name: str = ""
+    loop: bool = True
+    """Start the route over after its last goal (false: stop at the last goal)."""
 
     @classmethod
     def from_dict(cls, data: Any, where: str) -> PedestrianSpec:
         """Validate a plain dict; errors name ``where`` and the field."""
-        known = {"id", "name", "position", "goal", "route", "policy", "speed"}
+        known = {"id", "name", "position", "goal", "route", "policy", "speed", "loop"}
         if not isinstance(data, dict):
             raise ValueError(f"{where}: expected a mapping with id and position, got {data!r}")
         for key in data:
@@ -123,6 +125,7 @@ class PedestrianSpec:
             policy=policy,
             speed=None if speed is None else float(speed),
             name=str(data.get("name", "")),
+            loop=bool(data.get("loop", True)),
         )
 
 
@@ -160,6 +163,9 @@ class Crowd:
         self.names: list[str] = [""] * n
         self.is_orca: np.ndarray = np.zeros(n, dtype=bool)
         self.routes: list[list[FloatArray]] = [[] for _ in range(n)]
+        self.loops: np.ndarray = np.ones(n, dtype=bool)
+        self.pinned: np.ndarray = np.zeros(n, dtype=bool)
+        """Slots whose goals someone else sets (a guided VIP): never renewed here."""
         self.route_index: np.ndarray = np.zeros(n, dtype=np.int64)
         self.goal_age: FloatArray = np.zeros(n)
         self.n_sfm = n
@@ -215,6 +221,7 @@ class Crowd:
             self.is_orca[i] = s.policy == "orca"
             self.speeds[i] = cfg.preferred_speed if s.speed is None else s.speed
             self.routes[i] = s.route
+            self.loops[i] = s.loop
         next_id = max([0, *ids]) + 1
         avoid = [np.asarray(robot_xy, dtype=np.float64)[:2], *(keep_clear or [])]
         n_orca = round(cfg.orca_fraction * cfg.count)
@@ -246,6 +253,8 @@ class Crowd:
         for name in ("positions", "velocities", "goals", "speeds", "radii", "ids", "is_orca"):
             setattr(self, name, getattr(self, name)[perm])
         self.route_index = self.route_index[perm]
+        self.loops = self.loops[perm]
+        self.pinned = self.pinned[perm]
         self.goal_age = self.goal_age[perm]
         self.names = [self.names[i] for i in perm]
         self.routes = [self.routes[i] for i in perm]
@@ -280,7 +289,8 @@ class Crowd:
         self.goal_age[i] = 0.0
         route = self.routes[i]
         if route:
-            if not first:
+            last = self.route_index[i] == len(route) - 1
+            if not first and not (last and not self.loops[i]):
                 self.route_index[i] = (self.route_index[i] + 1) % len(route)
             return route[int(self.route_index[i])]
         # Random waypoints reachable from where the pedestrian stands.
@@ -350,5 +360,6 @@ class Crowd:
         self.velocities = new_vel
         self.goal_age += dt
         dist = np.hypot(*(self.goals - self.positions).T)
-        for i in np.flatnonzero((dist <= cfg.goal_tolerance) | (self.goal_age >= cfg.goal_timeout)):
+        due = (dist <= cfg.goal_tolerance) | (self.goal_age >= cfg.goal_timeout)
+        for i in np.flatnonzero(due & ~self.pinned):
             self.goals[i] = self._next_goal(rng, world, int(i))

@@ -26,6 +26,11 @@ GOAL = (60, 170, 60)
 TRAIL = (230, 160, 90)
 TEXT = (40, 40, 40)
 PEDESTRIAN = (60, 140, 240)
+TOLD = (230, 170, 60)  # what the robot was told: merged virtual obstacles (blue)
+TRUTH = (40, 40, 220)  # ground truth hazards (red outline)
+ZONE = (0, 140, 255)  # safety zones (orange)
+ROUTE = (200, 120, 0)
+VIP = (0, 200, 200)
 ORCA_PEDESTRIAN = (170, 90, 200)
 
 
@@ -87,6 +92,7 @@ class Renderer:
             self._draw_background()
             self._layout_id = id(self.world.layout)
         img = self._background.copy()
+        self.draw_constraints(img, env)
         robot = env.robot
         x, y, theta = robot.pose
         origin = self.px(np.array([x, y]))
@@ -149,3 +155,46 @@ class Renderer:
                 1,
                 cv2.LINE_AA,
             )
+
+    def draw_constraints(self, img: np.ndarray, env: NavEnv) -> None:
+        """Told constraints filled (blue: potential obstacles, orange: safety zones), ground
+        truth hazards outlined in red, the told route and the VIP."""
+        from lim2n.envs.constraints import vertices
+
+        overlay = img.copy()
+        for c in env.constraints:
+            colour = ZONE if c.kind == "safety_zone" else TOLD
+            cv2.fillPoly(overlay, [self.px(vertices(c.region))], colour, cv2.LINE_AA)
+        cv2.addWeighted(overlay, 0.35, img, 0.65, 0, dst=img)
+        for c in env.hazards:
+            cv2.polylines(img, [self.px(vertices(c.region))], True, TRUTH, 2, cv2.LINE_AA)
+            if c.kind == "safety_zone":
+                cv2.polylines(img, [self.px(vertices(c.footprint))], True, ZONE, 1, cv2.LINE_AA)
+        via = [np.asarray(v.xy) for v in env.mission.via]
+        if via:
+            pts = self.px(
+                np.array([env.robot.position if not env.trail else env.trail[0], *via, env.goal])
+            )
+            cv2.polylines(img, [pts], False, ROUTE, 1, cv2.LINE_AA)
+            for k, v in enumerate(via):
+                p = self.px(v)
+                r = max(3, round(env.config.task.via_radius * self.scale))
+                cv2.circle(img, (int(p[0]), int(p[1])), r, ROUTE, 1, cv2.LINE_AA)
+                cv2.putText(
+                    img,
+                    str(k + 1),
+                    (int(p[0]) - 4, int(p[1]) + 4),
+                    cv2.FONT_HERSHEY_SIMPLEX,
+                    0.4,
+                    ROUTE,
+                    1,
+                    cv2.LINE_AA,
+                )
+        for cp in env.checkpoints:
+            p = self.px(np.asarray(cp.xy))
+            cv2.drawMarker(img, (int(p[0]), int(p[1])), TRUTH, cv2.MARKER_SQUARE, 8, 1)
+        slot = env.task.vip_slot
+        if slot >= 0:
+            p = self.px(env.crowd.positions[slot])
+            r = round((env.crowd.radii[slot] + 0.1) * self.scale)
+            cv2.circle(img, (int(p[0]), int(p[1])), r, VIP, 2, cv2.LINE_AA)

@@ -454,6 +454,22 @@ class World:
             return False
         return bool(point_segments_distance(x, y, self.layout.segments) >= clearance)
 
+    def connected(
+        self, points: list[FloatArray], clearance: float, blocked: list[FloatArray]
+    ) -> bool:
+        """Whether a disc of radius ``clearance`` can travel between all ``points`` when the
+        polygons ``blocked`` (each (k, 2)) are obstacles too."""
+        occupancy = self._draw(self.occupancy.copy(), np.zeros((0, 4)), blocked)
+        mask = (self._clearance(occupancy) >= clearance).astype(np.uint8)
+        _, labels = cv2.connectedComponents(mask, connectivity=8)
+        found = set()
+        for p in points:
+            col, row = self.to_pixel(np.asarray(p, dtype=np.float64)[:2]).astype(int)
+            row = min(max(row, 0), self.shape[0] - 1)
+            col = min(max(col, 0), self.shape[1] - 1)
+            found.add(int(labels[row, col]))
+        return len(found) == 1 and 0 not in found
+
     def _components(self, clearance: float) -> tuple[int, np.ndarray, int]:
         """Connected regions where a disc of radius ``clearance`` fits: (count, labels, largest)."""
         if clearance not in self._labels:

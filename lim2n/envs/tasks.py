@@ -1,0 +1,251 @@
+"""Task Mode Processing: turn the mission into the goal g^t the one policy steers to.
+
+* point-to-point (``goto``): g^t is the next unpassed via point, then the end goal;
+* following (``follow``): g^t sits behind the VIP at ``follow_distance`` so the robot holds
+  a close, safe band (``follow_band``) and never runs into the VIP;
+* guiding (``guide``): g^t is the VIP until the robot is near it, then the next via point
+  or the end goal; when the robot–VIP distance grows past ``guide_far`` g^t switches back
+  to the VIP, and forward again once near. The guided VIP walks after the robot while it is
+  within ``vip_follow_range`` and stands still when it falls further behind.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from lim2n.envs.constraints import Mission, ViaPoint
+from lim2n.envs.types import FloatArray
+
+if TYPE_CHECKING:
+    from lim2n.envs.nav_env import NavEnv
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """Distances and thresholds of the three task modes (m unless noted)."""
+
+    via_radius: float = 0.5
+    """A via point counts as passed within this distance."""
+    follow_band: tuple[float, float] = (0.8, 1.5)
+    """Robot–VIP centre distance that counts as following well."""
+    follow_distance: float = 1.1
+    """Where g^t sits behind the VIP, along the line from the VIP to the robot."""
+    follow_success_fraction: float = 0.6
+    """Share of steps in the band a following episode needs to succeed."""
+    vip_arrival: float = 0.6
+    """The VIP has reached its destination within this distance."""
+    guide_near: float = 1.2
+    """Robot–VIP distance under which the robot leads toward the goal."""
+    guide_far: float = 2.5
+    """Robot–VIP distance over which the robot turns back for the VIP."""
+    vip_follow_range: float = 2.0
+    """The guided VIP walks after the robot while it is this close, else it stops."""
+    guide_arrival: float = 1.5
+    """The guided VIP counts as arrived within this distance of the goal."""
+
+    def __post_init__(self) -> None:
+        lo, hi = self.follow_band
+        if not 0 < lo < hi:
+            raise ValueError(f"follow_band must be [near, far] with 0 < near < far, got {[lo, hi]}")
+        if not lo <= self.follow_distance <= hi:
+            raise ValueError(f"follow_distance {self.follow_distance} must lie in follow_band")
+        if not 0 < self.guide_near < self.guide_far:
+            raise ValueError("need 0 < guide_near < guide_far")
+        if not 0 < self.follow_success_fraction <= 1:
+            raise ValueError("follow_success_fraction must be in (0, 1]")
+
+
+class TaskMode:
+    """One task's g^t and completion; subclasses override the small hooks."""
+
+    name: ClassVar[str] = ""
+
+    def __init__(self, env: NavEnv, mission: Mission, config: TaskConfig) -> None:
+        self.env = env
+        self.mission = mission
+        self.config = config
+        self.via: tuple[ViaPoint, ...] = mission.via
+        self.via_index = 0
+        self.vip_slot = -1
+        if mission.vip is not None:
+            try:
+                self.vip_slot = env.crowd.index_of(mission.vip)
+            except KeyError as exc:
+                raise ValueError(
+                    f"mission names VIP {mission.vip}, but no pedestrian has that id "
+                    f"(ids: {env.crowd.ids.tolist()}); place it with reset(options="
+                    f"{{'pedestrians': [{{'id': {mission.vip}, 'position': [x, y]}}]}})"
+                ) from exc
+
+    # -- hooks ------------------------------------------------------------------------
+    @property
+    def target(self) -> FloatArray:
+        """g^t in the map frame."""
+        return self._route_target()
+
+    def control_vip(self) -> None:
+        """Steer the VIP before the crowd moves (guiding only)."""
+
+    def update(self) -> None:
+        """Advance the task after the robot and the crowd moved."""
+        self._advance_via()
+
+    def completed(self) -> bool:
+        """Whether the task is done (the episode then ends)."""
+        return self.via_index >= len(self.via) and self._robot_at(self.goal)
+
+    def task_success(self) -> bool:
+        """Task-specific success on completion, before failures are counted."""
+        return True
+
+    def info(self) -> dict[str, Any]:
+        """Task ``info`` keys; every mode gives the same keys."""
+        d = self.vip_distance()
+        return {
+            "task": self.name,
+            "waypoints_passed": self.via_index,
+            "vip_distance": d,
+            "in_follow_band": bool(self.config.follow_band[0] <= d <= self.config.follow_band[1]),
+            "follow_band_fraction": 0.0,
+            "guide_leading": False,
+        }
+
+    # -- shared helpers ----------------------------------------------------------------
+    @property
+    def goal(self) -> FloatArray:
+        """The end goal in the map frame."""
+        return self.env.goal
+
+    def _route_target(self) -> FloatArray:
+        if self.via_index < len(self.via):
+            return np.asarray(self.via[self.via_index].xy, dtype=np.float64)
+        return self.goal
+
+    def _advance_via(self) -> bool:
+        if self.via_index < len(self.via):
+            v = self.via[self.via_index]
+            if math.dist(self.env.robot.position, v.xy) <= v.radius:
+                self.via_index += 1
+                return True
+        return False
+
+    def _robot_at(self, xy: FloatArray) -> bool:
+        return math.dist(self.env.robot.position, xy) <= self.env.config.goal_tolerance
+
+    def vip_position(self) -> FloatArray:
+        """The VIP's position (NaN without a VIP)."""
+        if self.vip_slot < 0:
+            return np.full(2, np.nan)
+        return np.asarray(self.env.crowd.positions[self.vip_slot], dtype=np.float64)
+
+    def vip_distance(self) -> float:
+        """Robot–VIP centre distance in m (inf without a VIP)."""
+        if self.vip_slot < 0:
+            return math.inf
+        return math.dist(self.env.robot.position, self.vip_position())
+
+
+class PointToPoint(TaskMode):
+    """``goto``: the via points in order, then the end goal."""
+
+    name = "goto"
+
+
+class Following(TaskMode):
+    """``follow``: stay in the distance band behind the VIP until it reaches its destination."""
+
+    name = "follow"
+
+    def __init__(self, env: NavEnv, mission: Mission, config: TaskConfig) -> None:
+        super().__init__(env, mission, config)
+        self.steps = 0
+        self.in_band = 0
+
+    @property
+    def target(self) -> FloatArray:
+        vip = self.vip_position()
+        away = self.env.robot.position - vip
+        d = float(np.hypot(*away))
+        if d < 1e-9:
+            return vip
+        return np.asarray(vip + away / d * self.config.follow_distance, dtype=np.float64)
+
+    def update(self) -> None:
+        self.steps += 1
+        lo, hi = self.config.follow_band
+        self.in_band += lo <= self.vip_distance() <= hi
+
+    def completed(self) -> bool:
+        return math.dist(self.vip_position(), self.goal) <= self.config.vip_arrival
+
+    def band_fraction(self) -> float:
+        """Share of steps so far spent in the follow band."""
+        return self.in_band / self.steps if self.steps else 0.0
+
+    def task_success(self) -> bool:
+        return self.band_fraction() >= self.config.follow_success_fraction
+
+    def info(self) -> dict[str, Any]:
+        return {**super().info(), "follow_band_fraction": self.band_fraction()}
+
+
+class Guiding(TaskMode):
+    """``guide``: fetch the VIP, then lead it along the via points to the goal."""
+
+    name = "guide"
+
+    def __init__(self, env: NavEnv, mission: Mission, config: TaskConfig) -> None:
+        super().__init__(env, mission, config)
+        self.leading = False
+        crowd = env.crowd
+        self.vip_speed = float(crowd.speeds[self.vip_slot])
+        # The VIP walks only where the robot takes it.
+        crowd.pinned[self.vip_slot] = True
+        crowd.goals[self.vip_slot] = crowd.positions[self.vip_slot]
+        crowd.speeds[self.vip_slot] = 0.0
+        self._switch()
+
+    def _switch(self) -> None:
+        d = self.vip_distance()
+        if self.leading and d > self.config.guide_far:
+            self.leading = False
+        elif not self.leading and d <= self.config.guide_near:
+            self.leading = True
+
+    @property
+    def target(self) -> FloatArray:
+        return self._route_target() if self.leading else self.vip_position()
+
+    def control_vip(self) -> None:
+        crowd = self.env.crowd
+        i = self.vip_slot
+        if self.vip_distance() <= self.config.vip_follow_range:
+            crowd.goals[i] = self.env.robot.position
+            crowd.speeds[i] = self.vip_speed
+        else:
+            crowd.goals[i] = crowd.positions[i]
+            crowd.speeds[i] = 0.0
+
+    def update(self) -> None:
+        self._switch()
+        if self.leading:
+            self._advance_via()
+
+    def completed(self) -> bool:
+        return (
+            self.via_index >= len(self.via)
+            and self._robot_at(self.goal)
+            and math.dist(self.vip_position(), self.goal) <= self.config.guide_arrival
+        )
+
+    def info(self) -> dict[str, Any]:
+        return {**super().info(), "guide_leading": self.leading}
+
+
+TASK_MODES: dict[str, type[TaskMode]] = {
+    cls.name: cls for cls in (PointToPoint, Following, Guiding)
+}
