@@ -366,7 +366,15 @@ class NavEnv(gym.Env[Any, np.ndarray]):
                 f"expected any of {sorted(self._option_keys())}"
             )
         randomize = options.get("randomize_obstacles", self.config.randomize_obstacles)
-        self.world.reset(self.np_random, randomize=bool(randomize))
+        extra = [
+            vertices(
+                constraints_from([{"kind": "potential_obstacle", "polygon": p}], "obstacles")[
+                    0
+                ].region
+            )
+            for p in options.get("obstacles") or []
+        ]
+        self.world.reset(self.np_random, randomize=bool(randomize), extra=extra)
         self._reset_task(options)
         self._reset_crowd(options)
         self._reset_mode()
@@ -428,6 +436,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             "hazards",
             "checkpoints",
             "randomize_obstacles",
+            "obstacles",
             "pedestrians",
         }
 

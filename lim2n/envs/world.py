@@ -378,16 +378,28 @@ class World:
         return np.asarray(dist, dtype=np.float64) * self.config.resolution
 
     # -- episodes ----------------------------------------------------------------------
-    def reset(self, rng: np.random.Generator, randomize: bool = True) -> Layout:
-        """Place this episode's random squares and segments; rebuild raster and clearance."""
+    def reset(
+        self,
+        rng: np.random.Generator,
+        randomize: bool = True,
+        extra: list[FloatArray] | None = None,
+    ) -> Layout:
+        """Place this episode's obstacles; rebuild raster and clearance.
+
+        ``extra`` polygons (each (k, 2), laser-visible, e.g. a benchmark test's clutter) are
+        placed as given; with ``randomize`` the random squares and segments are added.
+        """
         cfg = self.config
         segments = self.static_segments
-        squares: list[FloatArray] = []
+        squares: list[FloatArray] = [np.asarray(p, dtype=np.float64) for p in extra or []]
         lines: list[FloatArray] = []
+        if squares:
+            segments = np.concatenate([segments, *(polygon_segments(p) for p in squares)])
         if randomize and cfg.num_squares + cfg.num_segments:
-            squares, lines = self._random_obstacles(rng)
+            placed, lines = self._random_obstacles(rng, segments)
+            squares += placed
             segments = np.concatenate(
-                [segments, *(polygon_segments(sq) for sq in squares), np.reshape(lines, (-1, 4))]
+                [segments, *(polygon_segments(sq) for sq in placed), np.reshape(lines, (-1, 4))]
             )
         rand_segs = np.asarray(lines, dtype=np.float64).reshape(-1, 4)
         self.layout = Layout(np.ascontiguousarray(segments), squares, rand_segs)
@@ -401,7 +413,7 @@ class World:
         return self.layout
 
     def _random_obstacles(
-        self, rng: np.random.Generator, tries: int = 64
+        self, rng: np.random.Generator, existing: FloatArray, tries: int = 64
     ) -> tuple[list[FloatArray], list[FloatArray]]:
         """This episode's squares and segments, each ``obstacle_gap`` from everything.
 
@@ -437,7 +449,7 @@ class World:
         size = np.array([self.map.width, self.map.height])
         inside = np.all((shapes >= 0) & (shapes <= size), axis=(2, 3))
         corners = np.array([4] * n_sq + [2] * n_seg, dtype=np.int64)
-        chosen = _place_all(shapes, corners, inside, self.static_segments, cfg.obstacle_gap)
+        chosen = _place_all(shapes, corners, inside, existing, cfg.obstacle_gap)
         squares = [shapes[k, chosen[k]].copy() for k in range(n_sq) if chosen[k] >= 0]
         lines = [shapes[k, chosen[k], :2].copy() for k in range(n_sq, n) if chosen[k] >= 0]
         return squares, lines
