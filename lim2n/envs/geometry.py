@@ -11,7 +11,7 @@ from lim2n.envs.types import FloatArray
 
 
 @njit(cache=True, nogil=True)
-def _point_segment_distance(
+def point_segment_distance(
     px: float, py: float, x0: float, y0: float, x1: float, y1: float
 ) -> float:
     ex = x1 - x0
@@ -31,7 +31,7 @@ def point_segments_distance(px: float, py: float, segments: FloatArray) -> float
     """Smallest distance in m from point ``(px, py)`` to any of ``segments`` (m, 4); inf if none."""
     best = np.inf
     for j in range(segments.shape[0]):
-        d = _point_segment_distance(
+        d = point_segment_distance(
             px, py, segments[j, 0], segments[j, 1], segments[j, 2], segments[j, 3]
         )
         if d < best:
@@ -74,10 +74,10 @@ def segment_segments_distance(seg: FloatArray, segments: FloatArray) -> float:
             return 0.0
         # Two segments that do not cross are closest at one of the four endpoints.
         d = min(
-            _point_segment_distance(ax, ay, cx, cy, dx, dy),
-            _point_segment_distance(bx, by, cx, cy, dx, dy),
-            _point_segment_distance(cx, cy, ax, ay, bx, by),
-            _point_segment_distance(dx, dy, ax, ay, bx, by),
+            point_segment_distance(ax, ay, cx, cy, dx, dy),
+            point_segment_distance(bx, by, cx, cy, dx, dy),
+            point_segment_distance(cx, cy, ax, ay, bx, by),
+            point_segment_distance(dx, dy, ax, ay, bx, by),
         )
         if d < best:
             best = d
@@ -119,7 +119,7 @@ def point_polygon_distance(px: float, py: float, vertices: FloatArray) -> float:
         # Even-odd rule: count edges crossed by a ray toward +x.
         if (y0 > py) != (y1 > py) and px < x0 + (py - y0) * (x1 - x0) / (y1 - y0):
             inside = not inside
-        d = _point_segment_distance(px, py, x0, y0, x1, y1)
+        d = point_segment_distance(px, py, x0, y0, x1, y1)
         if d < best:
             best = d
     return 0.0 if inside else best

@@ -36,28 +36,32 @@ from lim2n.envs.world import World
 
 
 class NavEnv(gym.Env[Any, np.ndarray]):
-    """A robot with a 2D lidar drives to a goal in a room with fixed and random obstacles.
+    """A robot with a 2D lidar navigates a room among obstacles, people and unseen hazards.
 
     ## Description
     The world is a static map (walls and furniture as polygons, from YAML) plus, each
     episode, two random square obstacles and four random line segments, as in the LIM2N
-    paper's training set-up. Start and goal are sampled in free space, reachable from each
-    other, at least ``world.start_goal_min_distance`` apart. The robot is a unicycle with
-    speed and acceleration limits; it senses with a 360° laser (RPLIDAR A1 defaults).
+    paper's training set-up, and four pedestrians (Social Force Model and ORCA). The robot
+    is a unicycle with speed and acceleration limits; it senses with a 360° laser (RPLIDAR
+    A1 defaults). Constraints the laser cannot see (potential obstacles, safety zones) are
+    merged into the scan as virtual obstacles, and Task Mode Processing turns the mission
+    (goto, follow or guide; via points; VIP) into the goal g^t, so one policy serves every
+    task. Without reset options an episode is a random goto task; most episodes also get
+    random potential obstacles, safety zones and via points (``constraints.probability``).
 
     Subclasses add tasks and dynamic agents through small hooks, not by copying ``step``:
-    ``_reset_task``, ``_update_world``, ``_update_task``, ``target``, ``_obstacle_circles``,
-    ``_reward_terms``, ``_is_success`` and ``_extra_info``.
+    ``_reset_task``, ``_reset_crowd``, ``_reset_mode``, ``_update_world``, ``_update_task``,
+    ``_obstacle_circles``, ``_sense``, ``_reward_terms`` and ``_extra_info``.
 
     ## Observation
-    A ``Dict`` (or one flat ``Box`` with ``observation.flatten``) of the configured types;
-    the defaults are:
+    A ``Dict`` (or one flat ``Box`` with ``observation.flatten``) of the configured types
+    (``scan``, ``goal``, ``velocity``, ``pedestrians``, ``local_map``); the defaults are:
 
-    | key        | shape      | meaning                                     | range        |
-    |------------|------------|---------------------------------------------|--------------|
-    | `scan`     | (360,)     | laser ranges / range_max, beam 180 ahead     | [0, 1]       |
-    | `goal`     | (3,)       | distance to g^t / 12 m, sin and cos bearing | [0,1],[-1,1] |
-    | `velocity` | (2,)       | v / v_max, w / w_max                        | [0,1],[-1,1] |
+    | key        | shape      | meaning                                       | range        |
+    |------------|------------|-----------------------------------------------|--------------|
+    | `scan`     | (360,)     | merged ranges / range_max, beam 180 ahead     | [0, 1]       |
+    | `goal`     | (3,)       | distance to g^t / 12 m, sin and cos bearing   | [0,1],[-1,1] |
+    | `velocity` | (2,)       | v / v_max, w / w_max                          | [0,1],[-1,1] |
 
     ## Action
     ``Box(-1, 1, (2,))``: ``a[0]`` maps linearly to forward speed ``v`` in [0, v_max] m/s
@@ -65,24 +69,35 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     [-w_max, w_max] rad/s; acceleration limits apply.
 
     ## Rewards
-    ``success`` on reaching the goal, ``collision`` on touching an obstacle, ``progress``
-    per metre gained toward g^t, ``step`` every step, ``timeout`` at truncation; the terms of
-    each step are in ``info["reward_terms"]``.
+    ``success`` on completing the task, ``collision`` on touching an obstacle or a person,
+    ``progress`` per metre gained toward g^t, ``step`` every step, ``timeout`` at truncation,
+    ``hazard`` every step on a potential obstacle or in a safety zone, ``waypoint`` per via
+    point passed; the terms of each step are in ``info["reward_terms"]``.
 
     ## Episode end
-    ``terminated`` when the goal is reached (within ``goal_tolerance``) or on collision;
+    ``terminated`` when the task completes or on a collision with a laser-visible obstacle
+    or a person (touching a potential obstacle or entering a safety zone does not end it);
     ``truncated`` after ``max_steps`` steps.
 
     ## Info (the same keys every step, and at reset)
-    ``is_success``, ``collision``, ``cost`` (1.0 on collision), ``distance_to_goal`` (m),
-    ``clearance`` (m from the robot's rim to the nearest obstacle), ``reward_terms``,
-    ``steps``.
+    Outcome: ``is_success`` (completed with no failure), ``task_completed``, ``collision``,
+    ``collision_obstacle``, ``collision_pedestrian``. Failures scored against the ground
+    truth, episode-cumulative: ``touched_potential_obstacle`` (alpha),
+    ``entered_safety_zone`` (beta), ``missed_waypoint`` (gamma, set at the end).
+    Safety and social: ``cost`` (1.0 on a step with a collision or inside a hazard),
+    ``clearance`` and ``pedestrian_distance`` (m, body to body),
+    ``personal_space_intrusion``. Task: ``task``, ``waypoints_passed``,
+    ``checkpoints_passed``, ``vip_distance``, ``in_follow_band``, ``follow_band_fraction``,
+    ``guide_leading``, ``distance_to_goal``. And ``reward_terms``, ``steps``.
 
     ## Arguments
     ``gym.make("lim2n/Nav-v0", config=..., render_mode="rgb_array")`` where ``config`` is an
     :class:`EnvConfig`, a dict of its fields, or a YAML path. ``reset(options=...)`` takes
-    ``start: [x, y, theta]`` and ``goal: [x, y]`` to pin an episode, and
-    ``randomize_obstacles: bool``.
+    ``start: [x, y, theta]``; ``goal: [x, y]`` or ``mission`` (a :class:`Mission` or the
+    ``lim2n parse`` JSON shape); ``constraints`` (what the robot is told: objects or DESIGN.md
+    dicts); ``hazards`` and ``checkpoints`` (the ground truth scored, by default what it was
+    told); ``pedestrians`` (scenario people: ``{id, position, route, policy, speed, loop}``);
+    ``obstacles`` (extra laser-visible polygons); ``randomize_obstacles: bool``.
 
     ## Version history
     * v0: initial release.
@@ -374,7 +389,13 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             )
             for p in options.get("obstacles") or []
         ]
-        self.world.reset(self.np_random, randomize=bool(randomize), extra=extra)
+        self.world.reset(
+            self.np_random,
+            randomize=bool(randomize),
+            extra=extra,
+            keep_clear=_pinned_points(options),
+            keep_distance=self.robot.radius + 0.3,
+        )
         self._reset_task(options)
         self._reset_crowd(options)
         self._reset_mode()
@@ -510,6 +531,35 @@ def merge_scan(
         return real_scan
     virtual = lidar.scan(pose, virtual_segments)
     return np.minimum(real_scan, virtual)
+
+
+def _pinned_points(options: dict[str, Any]) -> FloatArray:
+    """Points the caller pinned (start, goal, via points, people), which random obstacles
+    must keep clear of. Malformed entries are skipped here and reported by their own check."""
+    points: list[Any] = []
+    if "start" in options:
+        points.append(list(options["start"])[:2])
+    mission = options.get("mission")
+    if isinstance(mission, Mission):
+        points += [mission.goal] if mission.goal else []
+        points += [v.xy for v in mission.via]
+    elif isinstance(mission, dict):
+        goal = mission.get("goal")
+        points.append(goal.get("xy") if isinstance(goal, dict) else goal)
+        points += [v.get("xy") if isinstance(v, dict) else v for v in mission.get("via") or []]
+    points.append(options.get("goal"))
+    for p in options.get("pedestrians") or []:
+        if isinstance(p, dict):
+            points += [p.get("position"), *(p.get("route") or [])]
+    out = []
+    for p in points:
+        try:
+            xy = np.asarray(p, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            continue
+        if xy.shape == (2,) and np.all(np.isfinite(xy)):
+            out.append(xy)
+    return np.array(out, dtype=np.float64).reshape(-1, 2)
 
 
 def _far_from(region: Polygon, points: tuple[FloatArray, ...], distance: float) -> bool:

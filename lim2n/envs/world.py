@@ -33,6 +33,7 @@ from shapely.geometry import Polygon
 
 from lim2n.config import ConfigError, load_yaml
 from lim2n.envs.geometry import (
+    point_segment_distance,
     point_segments_distance,
     polygon_segments,
     polyline_segments,
@@ -383,11 +384,15 @@ class World:
         rng: np.random.Generator,
         randomize: bool = True,
         extra: list[FloatArray] | None = None,
+        keep_clear: FloatArray | None = None,
+        keep_distance: float = 0.0,
     ) -> Layout:
         """Place this episode's obstacles; rebuild raster and clearance.
 
         ``extra`` polygons (each (k, 2), laser-visible, e.g. a benchmark test's clutter) are
-        placed as given; with ``randomize`` the random squares and segments are added.
+        placed as given; with ``randomize`` the random squares and segments are added, each
+        at least ``keep_distance`` m from the points ``keep_clear`` (k, 2), e.g. a start
+        pose the caller pinned.
         """
         cfg = self.config
         segments = self.static_segments
@@ -396,7 +401,10 @@ class World:
         if squares:
             segments = np.concatenate([segments, *(polygon_segments(p) for p in squares)])
         if randomize and cfg.num_squares + cfg.num_segments:
-            placed, lines = self._random_obstacles(rng, segments)
+            keep = np.zeros((0, 2)) if keep_clear is None else np.asarray(keep_clear, float)
+            placed, lines = self._random_obstacles(
+                rng, segments, keep.reshape(-1, 2), keep_distance
+            )
             squares += placed
             segments = np.concatenate(
                 [segments, *(polygon_segments(sq) for sq in placed), np.reshape(lines, (-1, 4))]
@@ -413,7 +421,12 @@ class World:
         return self.layout
 
     def _random_obstacles(
-        self, rng: np.random.Generator, existing: FloatArray, tries: int = 64
+        self,
+        rng: np.random.Generator,
+        existing: FloatArray,
+        keep: FloatArray,
+        keep_distance: float,
+        tries: int = 64,
     ) -> tuple[list[FloatArray], list[FloatArray]]:
         """This episode's squares and segments, each ``obstacle_gap`` from everything.
 
@@ -449,7 +462,9 @@ class World:
         size = np.array([self.map.width, self.map.height])
         inside = np.all((shapes >= 0) & (shapes <= size), axis=(2, 3))
         corners = np.array([4] * n_sq + [2] * n_seg, dtype=np.int64)
-        chosen = _place_all(shapes, corners, inside, existing, cfg.obstacle_gap)
+        chosen = _place_all(
+            shapes, corners, inside, existing, cfg.obstacle_gap, keep, keep_distance
+        )
         squares = [shapes[k, chosen[k]].copy() for k in range(n_sq) if chosen[k] >= 0]
         lines = [shapes[k, chosen[k], :2].copy() for k in range(n_sq, n) if chosen[k] >= 0]
         return squares, lines
@@ -550,10 +565,17 @@ class World:
 
 @njit(cache=True, nogil=True)
 def _place_all(
-    shapes: FloatArray, corners: np.ndarray, ok: np.ndarray, static: FloatArray, gap: float
+    shapes: FloatArray,
+    corners: np.ndarray,
+    ok: np.ndarray,
+    static: FloatArray,
+    gap: float,
+    keep: FloatArray,
+    keep_distance: float,
 ) -> np.ndarray:
     """For each obstacle in order, the first candidate whose edges keep ``gap`` from the
-    static segments and from the obstacles already placed; -1 where none does."""
+    static segments and from the obstacles already placed, and ``keep_distance`` from the
+    points ``keep``; -1 where none does."""
     n, tries = shapes.shape[0], shapes.shape[1]
     placed = np.empty((static.shape[0] + 4 * n, 4))
     placed[: static.shape[0]] = static
@@ -574,6 +596,16 @@ def _place_all(
                 edge[3] = shapes[k, t, (e + 1) % m, 1]
                 if segment_segments_distance(edge, placed[:count]) < gap:
                     fits = False
+                    break
+                for q in range(keep.shape[0]):
+                    if (
+                        point_segment_distance(
+                            keep[q, 0], keep[q, 1], edge[0], edge[1], edge[2], edge[3]
+                        )
+                        < keep_distance
+                    ):
+                        fits = False
+                if not fits:
                     break
             if fits:
                 chosen[k] = t
