@@ -14,6 +14,7 @@ from lim2n.envs.types import FloatArray
 def point_segment_distance(
     px: float, py: float, x0: float, y0: float, x1: float, y1: float
 ) -> float:
+    """Distance in m from point ``(px, py)`` to the segment ``(x0, y0)-(x1, y1)``."""
     ex = x1 - x0
     ey = y1 - y0
     ll = ex * ex + ey * ey
