@@ -1,7 +1,10 @@
 # SAC on lim2n/Nav-v0: `python train.py --config configs/sac.yaml`.
+# One policy for every task: random obstacles, four pedestrians, and (in 80% of episodes)
+# random potential obstacles, safety zones and via points merged into the scan.
 # The env section takes the keys of configs/env/nav.yaml (defaults where left out).
-total_steps: 200000
+total_steps: 1000000
 n_envs: 2
+vec_env: dummy          # both envs in the training process: one core per run
 seed: 0
 torch_threads: 1
 checkpoint_every: 25000
@@ -18,5 +21,7 @@ sac:
   buffer_size: 300000
   batch_size: 256
   gamma: 0.99
-  learning_starts: 2000
+  train_freq: 1
+  gradient_steps: 1
+  learning_starts: 5000
   net_arch: [256, 256]

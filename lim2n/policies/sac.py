@@ -45,7 +45,10 @@ class TrainConfig:
     total_steps: int = 200_000
     """Env steps summed over all envs."""
     n_envs: int = 2
-    """Parallel envs in subprocesses (1: in-process)."""
+    """Parallel envs."""
+    vec_env: str = "subproc"
+    """``subproc`` (one process per env) or ``dummy`` (all envs in the training process:
+    one core in all, which leaves the other core to a second run)."""
     seed: int = 0
     torch_threads: int = 1
     """torch intra-op threads; 1 lets two runs share two cores well."""
@@ -59,6 +62,8 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.total_steps < 1 or self.n_envs < 1 or self.checkpoint_every < 1:
             raise ValueError("total_steps, n_envs and checkpoint_every must be >= 1")
+        if self.vec_env not in ("subproc", "dummy"):
+            raise ValueError(f"vec_env must be 'subproc' or 'dummy', got {self.vec_env!r}")
 
     @classmethod
     def load(cls, path: str | Path, overrides: dict[str, Any] | None = None) -> TrainConfig:
@@ -106,7 +111,7 @@ def make_vec_env(cfg: TrainConfig) -> Any:
         seed=cfg.seed,
         env_kwargs={"config": env_dict},
         monitor_kwargs={"info_keywords": ("is_success", "collision")},
-        vec_env_cls=SubprocVecEnv if cfg.n_envs > 1 else DummyVecEnv,
+        vec_env_cls=SubprocVecEnv if cfg.n_envs > 1 and cfg.vec_env == "subproc" else DummyVecEnv,
     )
 
 
