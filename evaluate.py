@@ -22,7 +22,7 @@ def main() -> None:
     parser.add_argument("--out", default=None, help="folder for results.json")
     args = parser.parse_args()
     result = evaluate(args.policy, args.config, args.episodes, args.seed)
-    summary = {k: v for k, v in result.items() if k != "outcomes"}
+    summary = {k: v for k, v in result.items() if k != "runs"}
     print(json.dumps(summary, indent=2))
     if args.out:
         out = Path(args.out)

@@ -47,6 +47,63 @@ def run_env_config(model: Path) -> EnvConfig | None:
     return None
 
 
+def run_episode(env: gym.Env[Any, Any], act: Policy, seed: int | None = None) -> dict[str, Any]:
+    """One episode of ``act`` in ``env``; the outcome, the failure flags and the path."""
+    obs, info = env.reset(seed=seed)
+    u: Any = env.unwrapped
+    steps, path = 0, 0.0
+    prev = u.robot.position
+    truncated = False
+    while True:
+        obs, _, terminated, truncated, info = env.step(act(obs))
+        steps += 1
+        pos = u.robot.position
+        path += math.dist(prev, pos)
+        prev = pos
+        if terminated or truncated:
+            break
+    return {
+        "seed": seed,
+        "task": info["task"],
+        "success": bool(info["is_success"]),
+        "completed": bool(info["task_completed"]),
+        "collision": bool(info["collision"]),
+        "collision_pedestrian": bool(info["collision_pedestrian"]),
+        "alpha": bool(info["touched_potential_obstacle"]),
+        "beta": bool(info["entered_safety_zone"]),
+        "gamma": bool(info["missed_waypoint"]),
+        "timeout": bool(truncated and not info["collision"]),
+        "time_s": steps * float(u.config.dt),
+        "path_m": path,
+    }
+
+
+RATE_KEYS = (
+    "success",
+    "completed",
+    "collision",
+    "collision_pedestrian",
+    "alpha",
+    "beta",
+    "gamma",
+    "timeout",
+)
+
+
+def summarise(episodes: list[dict[str, Any]]) -> dict[str, Any]:
+    """Rates in [0, 1] over ``episodes``, and time and path length of the successful ones."""
+    n = len(episodes)
+    out: dict[str, Any] = {"episodes": n}
+    for key in RATE_KEYS:
+        out["success_rate" if key == "success" else key] = (
+            sum(e[key] for e in episodes) / n if n else 0.0
+        )
+    ok = [e for e in episodes if e["success"]]
+    out["time_to_goal_s"] = float(np.mean([e["time_s"] for e in ok])) if ok else None
+    out["path_length_m"] = float(np.mean([e["path_m"] for e in ok])) if ok else None
+    return out
+
+
 def evaluate(
     policy: str,
     config: EnvConfig | dict[str, Any] | str | None = None,
@@ -61,39 +118,6 @@ def evaluate(
     env = gym.make("lim2n/Nav-v0", config=EnvConfig.load(config))
     env.action_space.seed(seed)
     act = load_policy(policy, env)
-    dt = float(env.unwrapped.config.dt)  # type: ignore[attr-defined]
-    outcomes: list[str] = []
-    times: list[float] = []
-    lengths: list[float] = []
-    for k in range(episodes):
-        obs, info = env.reset(seed=seed + k)
-        steps, path = 0, 0.0
-        prev = env.unwrapped.robot.position  # type: ignore[attr-defined]
-        while True:
-            obs, _, terminated, truncated, info = env.step(act(obs))
-            steps += 1
-            pos = env.unwrapped.robot.position  # type: ignore[attr-defined]
-            path += math.dist(prev, pos)
-            prev = pos
-            if terminated or truncated:
-                break
-        outcome = (
-            "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
-        )
-        outcomes.append(outcome)
-        if outcome == "success":
-            times.append(steps * dt)
-            lengths.append(path)
+    runs = [run_episode(env, act, seed + k) for k in range(episodes)]
     env.close()
-    n = len(outcomes)
-    return {
-        "policy": policy,
-        "episodes": n,
-        "seed": seed,
-        "success_rate": outcomes.count("success") / n,
-        "collision": outcomes.count("collision") / n,
-        "timeout": outcomes.count("timeout") / n,
-        "time_to_goal_s": float(np.mean(times)) if times else None,
-        "path_length_m": float(np.mean(lengths)) if lengths else None,
-        "outcomes": outcomes,
-    }
+    return {"policy": policy, "seed": seed, **summarise(runs), "runs": runs}

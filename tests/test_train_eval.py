@@ -15,7 +15,9 @@ def test_evaluate_is_seeded_and_summarises() -> None:
     a = evaluate("gap", {"max_steps": 60}, episodes=3, seed=5)
     b = evaluate("gap", {"max_steps": 60}, episodes=3, seed=5)
     assert a == b
-    assert a["success_rate"] + a["collision"] + a["timeout"] == pytest.approx(1.0)
+    assert a["completed"] + a["collision"] + a["timeout"] == pytest.approx(1.0)
+    assert a["success_rate"] <= a["completed"]
+    assert len(a["runs"]) == 3
     with pytest.raises(ValueError, match="use 'gap', 'random' or an existing SB3 model"):
         evaluate("nonsense", episodes=1)
 
@@ -40,12 +42,17 @@ def test_tiny_sac_run_writes_run_folder_and_resumes(tmp_path: Path) -> None:
 
     cfg = replace(
         cfg,
+        env=replace(cfg.env, max_steps=50),
+        eval_every=150,
+        eval_episodes=2,
         checkpoint_every=150,
         sac=replace(cfg.sac, learning_starts=100, batch_size=32, buffer_size=1000),
     )
     run = train(cfg, progress_bar=False)
-    for name in ("config.yaml", "command.txt", "meta.json", "model.zip"):
+    for name in ("config.yaml", "command.txt", "meta.json", "model.zip", "best_model.zip"):
         assert (run / name).is_file()
+    rows = (run / "eval.csv").read_text().splitlines()
+    assert rows[0].startswith("timesteps,success_rate") and len(rows) == 3  # at 150 and 300
     ckpts = sorted((run / "checkpoints").glob("model_*_steps.zip"))
     assert ckpts
     result = evaluate(str(run / "model.zip"), episodes=1, seed=0)

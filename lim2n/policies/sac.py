@@ -54,6 +54,11 @@ class TrainConfig:
     """torch intra-op threads; 1 lets two runs share two cores well."""
     checkpoint_every: int = 25_000
     """Env steps between checkpoints."""
+    eval_every: int = 25_000
+    """Env steps between evaluations on held-back seeds (0: none)."""
+    eval_episodes: int = 20
+    eval_seed: int = 100_000
+    """First seed of the held-back evaluation episodes (training uses other seeds)."""
     out_dir: str = "runs"
     run_name: str = ""
     """Run folder name under out_dir; empty: ``sac-<seed>-<timestamp>``."""
@@ -124,7 +129,9 @@ def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool
     """
     sb3 = _import_sb3()
     import torch
-    from stable_baselines3.common.callbacks import CheckpointCallback
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+
+    from lim2n.policies.callbacks import EpisodeStatsCallback, PeriodicEval
 
     torch.set_num_threads(cfg.torch_threads)
     if resume is not None:
@@ -172,11 +179,18 @@ def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool
         name_prefix="model",
         save_replay_buffer=True,
     )
+    callbacks = [checkpoints, EpisodeStatsCallback()]
+    if cfg.eval_every:
+        callbacks.append(
+            PeriodicEval(
+                cfg.env.to_dict(), run_dir, cfg.eval_every, cfg.eval_episodes, cfg.eval_seed
+            )
+        )
     t0 = time.time()
     remaining = max(0, cfg.total_steps - model.num_timesteps)
     model.learn(
         total_timesteps=remaining,
-        callback=checkpoints,
+        callback=CallbackList(callbacks),
         reset_num_timesteps=resume is None,
         progress_bar=progress_bar,
         tb_log_name="sac",

@@ -1,0 +1,117 @@
+"""SB3 callbacks: per-episode reward terms and failure rates, and periodic held-out eval."""
+
+from __future__ import annotations
+
+import csv
+import time
+from collections import defaultdict, deque
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from lim2n.evaluation import run_episode, summarise
+
+FLAGS = {
+    "success": "is_success",
+    "collision": "collision",
+    "collision_pedestrian": "collision_pedestrian",
+    "alpha": "touched_potential_obstacle",
+    "beta": "entered_safety_zone",
+    "gamma": "missed_waypoint",
+}
+
+
+class EpisodeStatsCallback(BaseCallback):
+    """Logs, over the last ``window`` training episodes, the mean of each reward term per
+    episode and the rates of success, collisions and the three failures (``episode/*``)."""
+
+    def __init__(self, window: int = 100) -> None:
+        super().__init__()
+        self.window = window
+        self.terms: dict[int, dict[str, float]] = defaultdict(lambda: defaultdict(float))
+        self.history: deque[dict[str, float]] = deque(maxlen=window)
+
+    def _on_step(self) -> bool:
+        infos = self.locals.get("infos", [])
+        dones = self.locals.get("dones", np.zeros(len(infos), dtype=bool))
+        for i, (info, done) in enumerate(zip(infos, dones, strict=True)):
+            for k, v in info.get("reward_terms", {}).items():
+                self.terms[i][k] += v
+            if done:
+                row = {f"reward_{k}": v for k, v in self.terms.pop(i).items()}
+                row.update({name: float(info.get(key, False)) for name, key in FLAGS.items()})
+                self.history.append(row)
+        if self.history and any(dones):
+            for key in self.history[0]:
+                self.logger.record(f"episode/{key}", float(np.mean([h[key] for h in self.history])))
+        return True
+
+
+class PeriodicEval(BaseCallback):
+    """Every ``every`` env steps, runs ``episodes`` episodes on held-back seeds with the
+    deterministic policy; logs ``eval/*``, appends to ``eval.csv`` and keeps the best model
+    (highest success rate, then fewest collisions) as ``best_model.zip``."""
+
+    def __init__(
+        self, env_config: dict[str, Any], run_dir: Path, every: int, episodes: int, seed: int
+    ) -> None:
+        super().__init__()
+        self.env_config = env_config
+        self.run_dir = run_dir
+        self.every = every
+        self.episodes = episodes
+        self.seed = seed
+        self.best: tuple[float, float] | None = None
+        self.last = 0
+        self._env: gym.Env[Any, Any] | None = None
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps - self.last < self.every:
+            return True
+        self.last = self.num_timesteps
+        if self._env is None:
+            self._env = gym.make("lim2n:lim2n/Nav-v0", config=self.env_config)
+        model = self.model
+
+        def act(obs: Any) -> np.ndarray:
+            action, _ = model.predict(obs, deterministic=True)
+            return np.asarray(action)
+
+        t0 = time.time()
+        runs = [run_episode(self._env, act, self.seed + k) for k in range(self.episodes)]
+        summary = summarise(runs)
+        for key in ("success_rate", "collision", "alpha", "beta", "gamma", "timeout"):
+            self.logger.record(f"eval/{key}", summary[key])
+        path = self.run_dir / "eval.csv"
+        fresh = not path.exists()
+        with path.open("a", newline="") as fh:
+            writer = csv.writer(fh)
+            if fresh:
+                writer.writerow(
+                    [
+                        "timesteps",
+                        "success_rate",
+                        "collision",
+                        "alpha",
+                        "beta",
+                        "gamma",
+                        "timeout",
+                        "eval_s",
+                    ]
+                )
+            writer.writerow(
+                [self.num_timesteps]
+                + [
+                    round(summary[k], 4)
+                    for k in ("success_rate", "collision", "alpha", "beta", "gamma", "timeout")
+                ]
+                + [round(time.time() - t0, 1)]
+            )
+        score = (summary["success_rate"], -summary["collision"])
+        if self.best is None or score > self.best:
+            self.best = score
+            model.save(self.run_dir / "best_model.zip")
+        return True
