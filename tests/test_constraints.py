@@ -368,7 +368,7 @@ def local_map(start: list[float], **options: Any) -> np.ndarray:
     grid: np.ndarray = obs["local_map"]
     assert grid.shape == (1, 64, 64) and grid.dtype == np.uint8
     assert set(np.unique(grid)) <= {0, 255}
-    return grid[0]
+    return np.asarray(grid[0])
 
 
 def test_local_map_wall_ahead_lies_in_its_row() -> None:
@@ -405,11 +405,6 @@ def test_local_map_shows_told_potential_obstacle() -> None:
     assert cols.min() == math.floor(1.2 * CELLS) and cols.max() == math.floor(1.8 * CELLS)
 
 
-@pytest.mark.xfail(
-    reason="nav_env._reset_task samples start and goal with world.sample_free only: told "
-    "constraints (and hazards) are ignored, so the robot may start or end on one",
-    strict=True,
-)
 def test_sampled_start_and_goal_keep_clear_of_given_constraints() -> None:
     env = NavEnv({"pedestrians": {"count": 0}})
     told = [puddle(square(0.5, 0.5, 5.0, 5.0))]  # about a third of the free floor

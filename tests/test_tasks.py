@@ -91,11 +91,6 @@ def test_passing_a_via_point_pays_the_waypoint_reward() -> None:
         assert infos[i]["reward_terms"]["progress"] == 0.0  # g^t moved: no jump in progress
 
 
-@pytest.mark.xfail(
-    reason="mission via points ignore TaskConfig.via_radius: mission_from -> via_from uses "
-    "its default radius 0.5 (constraints.py mission_from), not env.config.task.via_radius",
-    strict=True,
-)
 def test_mission_via_points_use_configured_via_radius() -> None:
     env = make_env(task={"via_radius": 0.2})
     mission = {"task": "goto", "goal": {"xy": [7.5, 2.5]}, "via": [{"xy": [6.0, 2.9]}]}
@@ -109,20 +104,11 @@ def test_mission_via_points_use_configured_via_radius() -> None:
     assert not passed
 
 
-@pytest.mark.xfail(
-    reason="via_from does not validate via point dicts: an unknown field is accepted "
-    "silently (constraints and missions reject theirs)",
-    strict=True,
-)
 def test_via_point_with_unknown_field_is_an_error() -> None:
     with pytest.raises(ConstraintError, match="unknown field 'colour'"):
         via_from([{"name": "a", "xy": [1.0, 2.0], "colour": "red"}])
 
 
-@pytest.mark.xfail(
-    reason="via_from accepts a negative radius (a via point that can never be passed)",
-    strict=True,
-)
 def test_via_point_with_negative_radius_is_an_error() -> None:
     with pytest.raises(ConstraintError, match="radius"):
         via_from([{"name": "a", "xy": [1.0, 2.0], "radius": -1.0}])
@@ -150,7 +136,7 @@ def test_guide_leads_toward_goal_while_vip_is_near() -> None:
 
 def test_guide_fetches_the_vip_first_when_it_starts_far() -> None:
     env, slot = guide_env([1.5, 2.2])  # 2.0 m away: beyond guide_near
-    assert not env.task.leading
+    assert not env.task.info()["guide_leading"]
     np.testing.assert_array_equal(env.target, env.crowd.positions[slot])
 
 
@@ -194,12 +180,20 @@ def test_guided_vip_stands_beyond_follow_range() -> None:
 def test_guided_vip_walks_after_robot_when_close() -> None:
     env, slot = guide_env([2.6, 2.2])
     before = env.crowd.positions[slot].copy()
+    near = env.config.task.follow_band[0]
+    walked = 0
     for _ in range(20):
         env.step(FORWARD)
-        assert env.task.vip_distance() <= env.config.task.vip_follow_range
-        np.testing.assert_array_equal(env.crowd.goals[slot], env.robot.position)
-        assert env.crowd.speeds[slot] == pytest.approx(0.6)
-    assert env.crowd.positions[slot][0] - before[0] > 0.4  # it came along in +x
+        d = env.task.vip_distance()
+        assert d <= env.config.task.vip_follow_range
+        if env.crowd.speeds[slot] > 0:
+            walked += 1
+            # It walks to a spot `near` m behind the robot, not into the robot.
+            goal = env.crowd.goals[slot]
+            assert math.dist(goal, env.robot.position) == pytest.approx(near)
+            assert env.crowd.speeds[slot] == pytest.approx(0.6)
+    assert walked > 10
+    assert env.crowd.positions[slot][0] - before[0] > 0.25  # it came along in +x
 
 
 def test_guide_episode_completes_with_vip_near_goal() -> None:
@@ -285,18 +279,10 @@ def test_mission_with_absent_vip_names_the_id(task: str) -> None:
         pytest.param(
             "sfm",
             False,
-            marks=pytest.mark.xfail(
-                reason="tasks.Guiding.control_vip sets the VIP's goal to the robot's centre, "
-                "so a VIP that does not avoid the robot walks into a robot that waits",
-                strict=True,
-            ),
         ),
         pytest.param(
             "orca",
             False,
-            marks=pytest.mark.xfail(
-                reason="tasks.Guiding.control_vip: VIP goal is the robot's centre", strict=True
-            ),
         ),
     ],
 )
@@ -311,11 +297,6 @@ def test_guided_vip_does_not_walk_into_a_waiting_robot(policy: str, see_robot: b
         assert not terminated
 
 
-@pytest.mark.xfail(
-    reason="nav_env._reset_mode: env.goal = np.asarray(crowd.goals[slot], float) is a view "
-    "of the crowd's goal row, so the follow episode's goal moves when the VIP gets a new goal",
-    strict=True,
-)
 def test_follow_goal_without_route_is_fixed_for_the_episode() -> None:
     env = make_env(pedestrians={"count": 0, "goal_timeout": 0.5})  # new goal after 0.5 s
     vip = {"id": 3, "position": [4.0, 2.5], "speed": 0.5}  # no route: a random goal

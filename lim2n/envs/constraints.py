@@ -84,20 +84,31 @@ class PotentialObstacle:
 
     name: str
     polygon: Polygon
+    margin: float = 0.0
+    """Extra distance in m to keep from it (0: just do not touch it)."""
 
     kind: Literal["potential_obstacle"] = field(default="potential_obstacle", init=False)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.margin) and 0.0 <= self.margin <= 5.0):
+            raise ConstraintError(
+                f"potential obstacle {self.name!r}: margin must be between 0 and 5 m, "
+                f"got {self.margin}"
+            )
 
     @property
     def region(self) -> Polygon:
         """The area the robot's body must stay out of."""
-        return self.polygon
+        if self.margin == 0:
+            return self.polygon
+        return self.polygon.buffer(self.margin, quad_segs=4)
 
     def to_dict(self) -> dict[str, Any]:
         """The DESIGN.md JSON shape."""
         return {
             "kind": self.kind,
             "name": self.name,
-            "margin": 0.0,
+            "margin": self.margin,
             "polygon": vertices(self.polygon).round(4).tolist(),
         }
 
@@ -208,13 +219,13 @@ def constraint_from_dict(data: Any, where: str = "constraint") -> Constraint:
         raise ConstraintError(
             f"{where} ({name}).margin: expected a number of metres, got {margin!r}"
         )
-    if kind == "potential_obstacle":
-        return PotentialObstacle(name=name, polygon=poly)
-    if kind == "safety_zone":
-        try:
+    try:
+        if kind == "potential_obstacle":
+            return PotentialObstacle(name=name, polygon=poly, margin=float(margin))
+        if kind == "safety_zone":
             return SafetyZone(name=name, footprint=poly, margin=float(margin))
-        except ConstraintError as exc:
-            raise ConstraintError(f"{where}: {exc}") from exc
+    except ConstraintError as exc:
+        raise ConstraintError(f"{where}: {exc}") from exc
     raise ConstraintError(
         f"{where}: kind must be 'potential_obstacle' or 'safety_zone', got {kind!r}"
     )
@@ -230,7 +241,8 @@ def constraints_from(data: Any, where: str = "constraints") -> tuple[Constraint,
 
 
 def via_from(data: Any, where: str = "via", radius: float = 0.5) -> tuple[ViaPoint, ...]:
-    """Via points from a list of ``{"name", "xy"}`` dicts, ``[x, y]`` pairs or ViaPoints."""
+    """Via points from a list of ``{"name", "xy", "radius"}`` dicts, ``[x, y]`` pairs or
+    ViaPoints; ``radius`` (m) is the default passing radius."""
     if data is None:
         return ()
     if not isinstance(data, list | tuple):
@@ -239,18 +251,31 @@ def via_from(data: Any, where: str = "via", radius: float = 0.5) -> tuple[ViaPoi
     for i, v in enumerate(data):
         if isinstance(v, ViaPoint):
             out.append(v)
-        elif isinstance(v, dict):
-            r = v.get("radius", radius)
-            out.append(
-                ViaPoint(_xy(v.get("xy"), f"{where}[{i}].xy"), str(v.get("name") or ""), float(r))
-            )
-        else:
+            continue
+        if not isinstance(v, dict):
             out.append(ViaPoint(_xy(v, f"{where}[{i}]"), "", radius))
+            continue
+        for key in v:
+            if key not in ("name", "xy", "radius"):
+                raise ConstraintError(
+                    f"{where}[{i}]: unknown field {key!r}; expected any of ['name', 'radius', 'xy']"
+                )
+        r = v.get("radius", radius)
+        if (
+            isinstance(r, bool)
+            or not isinstance(r, int | float)
+            or not (math.isfinite(r) and r > 0)
+        ):
+            raise ConstraintError(f"{where}[{i}].radius: expected a distance in m > 0, got {r!r}")
+        out.append(
+            ViaPoint(_xy(v.get("xy"), f"{where}[{i}].xy"), str(v.get("name") or ""), float(r))
+        )
     return tuple(out)
 
 
-def mission_from(data: Any, where: str = "mission") -> Mission:
-    """A mission from its DESIGN.md JSON shape (``lim2n parse`` output) or a Mission."""
+def mission_from(data: Any, where: str = "mission", via_radius: float = 0.5) -> Mission:
+    """A mission from its DESIGN.md JSON shape (``lim2n parse`` output) or a Mission;
+    ``via_radius`` (m) is the passing radius of via points that do not give one."""
     if isinstance(data, Mission):
         return data
     if not isinstance(data, dict):
@@ -283,7 +308,7 @@ def mission_from(data: Any, where: str = "mission") -> Mission:
             task=data.get("task", "goto"),
             goal=goal_xy,
             goal_name=goal_name,
-            via=via_from(data.get("via"), f"{where}.via"),
+            via=via_from(data.get("via"), f"{where}.via", via_radius),
             vip=vip,
         )
     except ConstraintError as exc:

@@ -164,27 +164,27 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         rng = self.np_random
         cfg = self.config
         clearance = self.robot.radius + cfg.world.spawn_clearance
+        given = [
+            vertices(c.region)
+            for key in ("constraints", "hazards")
+            for c in constraints_from(options.get(key), f"reset option {key}")
+        ]
         if "start" in options:
             start = _pose_option(options["start"], "start")
             self._check_free(start[:2], "start")
         else:
-            xy = self.world.sample_free(rng, clearance)
+            xy = self._sample_clear_of(given, clearance, "start")
             start = np.array([xy[0], xy[1], rng.uniform(-math.pi, math.pi)])
         self.robot.reset((float(start[0]), float(start[1]), float(start[2])))
         if "mission" in options:
             if "goal" in options:
                 raise ValueError("give the goal inside the mission, not as a separate option")
-            mission = mission_from(options["mission"], "reset option mission")
+            mission = mission_from(options["mission"], "reset option mission", cfg.task.via_radius)
         else:
             if "goal" in options:
                 goal = _xy_option(options["goal"], "goal")
             else:
-                goal = self.world.sample_free(
-                    rng,
-                    clearance,
-                    near_to=start[:2],
-                    min_distance=cfg.world.start_goal_min_distance,
-                )
+                goal = self._sample_clear_of(given, clearance, "goal", near_to=start[:2])
             mission = Mission("goto", goal=(float(goal[0]), float(goal[1])))
         if mission.goal is not None and mission.task != "follow":
             self._check_free(np.asarray(mission.goal), "goal")
@@ -211,6 +211,26 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             via_from(options["checkpoints"], "reset option checkpoints", cfg.task.via_radius)
             if "checkpoints" in options
             else mission.via
+        )
+
+    def _sample_clear_of(
+        self,
+        regions: list[FloatArray],
+        clearance: float,
+        what: str,
+        near_to: FloatArray | None = None,
+    ) -> FloatArray:
+        """A free point (a start, or a goal reachable from ``near_to``) off the given
+        constraint ``regions`` by ``clearance`` m."""
+        rng = self.np_random
+        min_distance = self.config.world.start_goal_min_distance if near_to is not None else 0.0
+        for _ in range(100):
+            xy = self.world.sample_free(rng, clearance, near_to=near_to, min_distance=min_distance)
+            if all(point_polygon_distance(xy[0], xy[1], p) > clearance for p in regions):
+                return xy
+        raise ValueError(
+            f"could not sample a {what} off the given constraints in 100 tries; give "
+            f"reset option {what} explicitly"
         )
 
     def _sample_constraints(self) -> tuple[tuple[Constraint, ...], tuple[ViaPoint, ...]]:
@@ -282,7 +302,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             # Following ends where the VIP is going: its last route point, if it has one.
             slot = self.task.vip_slot
             route = self.crowd.routes[slot]
-            self.goal = np.asarray(route[-1] if route else self.crowd.goals[slot], float)
+            self.goal = np.array(route[-1] if route else self.crowd.goals[slot], dtype=float)
         self._told = RegionSet.of(self.constraints)
         self._truth_obstacles = [
             vertices(c.region) for c in self.hazards if c.kind == "potential_obstacle"

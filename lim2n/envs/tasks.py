@@ -223,8 +223,13 @@ class Guiding(TaskMode):
     def control_vip(self) -> None:
         crowd = self.env.crowd
         i = self.vip_slot
-        if self.vip_distance() <= self.config.vip_follow_range:
-            crowd.goals[i] = self.env.robot.position
+        d = self.vip_distance()
+        if self.config.follow_band[0] < d <= self.config.vip_follow_range:
+            # Walk to a spot behind the robot, not into it, whether or not pedestrians see
+            # the robot.
+            robot = self.env.robot.position
+            back = (crowd.positions[i] - robot) / d
+            crowd.goals[i] = robot + back * self.config.follow_band[0]
             crowd.speeds[i] = self.vip_speed
         else:
             crowd.goals[i] = crowd.positions[i]
