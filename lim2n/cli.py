@@ -23,6 +23,88 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sketch(args: argparse.Namespace) -> int:
+    from lim2n.sketch.cli import sketch_command
+
+    return sketch_command(args)
+
+
+def _ui(args: argparse.Namespace) -> int:
+    from lim2n.sketch.cli import ui_command
+
+    return ui_command(args)
+
+
+def _add_sketch_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``lim2n sketch`` and ``lim2n ui`` (issue 6); their handlers import lazily."""
+    sketch = sub.add_parser(
+        "sketch", help="interpret sketch strokes and clicks (map metres) as constraints"
+    )
+    sketch.add_argument("--map", required=True, help="map YAML path or built-in map name")
+    sketch.add_argument(
+        "--json",
+        required=True,
+        help='STROKES.json {"strokes": [[[x, y], ...], ...], "clicks": [[x, y], ...]}; - is stdin',
+    )
+    sketch.set_defaults(func=_sketch)
+    ui = sub.add_parser("ui", help="serve the browser UI: sketch, type or speak, watch it run")
+    ui.add_argument("--host", default="127.0.0.1", help="bind address (default: 127.0.0.1)")
+    ui.add_argument("--port", type=int, default=8765, help="port (default: 8765)")
+    ui.add_argument("--map", default="apartment", help="map for free runs (default: apartment)")
+    ui.add_argument(
+        "--policy",
+        default="planner",
+        help="who drives: planner (A* with constraint info), gap, or an SB3 SAC model .zip",
+    )
+    ui.add_argument("--backend", default="rules", help="lim2n.llm parser backend (default: rules)")
+    ui.set_defaults(func=_ui)
+
+
+def _replay(args: argparse.Namespace) -> int:
+    try:
+        from lim2n.hw.replay import main as replay_main
+    except ImportError as exc:
+        raise RuntimeError(str(exc)) from exc
+    return replay_main(args)
+
+
+def _add_replay_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``lim2n replay`` (issue 9); its handler imports lazily (rosbags, matplotlib, torch)."""
+    p = sub.add_parser("replay", help="run a trained policy on a recorded ROS 1 or ROS 2 bag")
+    p.add_argument("bag", help="ROS 1 .bag file or ROS 2 bag folder")
+    p.add_argument("--model", required=True, help="model.zip inside its training run folder")
+    p.add_argument("--mission", default=None, help="lim2n parse plan: a JSON file or JSON text")
+    p.add_argument(
+        "--goal", nargs=2, type=float, default=None, metavar=("X", "Y"),
+        help="goto goal in the map frame (m), instead of --mission",
+    )  # fmt: skip
+    p.add_argument("--out", default="out/replay", help="output folder for commands.csv, replay.png")
+    p.add_argument("--scan-topic", default=None, help="LaserScan topic (default: the only one)")
+    p.add_argument("--odom-topic", default=None, help="Odometry topic (default: the only one)")
+    p.add_argument("--persons-topic", default=None, help="TrackedPersons or PoseArray topic")
+    p.add_argument(
+        "--persons-frame", choices=["odom", "robot"], default="odom",
+        help="frame of the recorded persons (default: odom, as SPENCER publishes them)",
+    )  # fmt: skip
+    p.add_argument(
+        "--map-to-odom", nargs=3, type=float, default=[0.0, 0.0, 0.0], metavar=("X", "Y", "YAW"),
+        help="pose of the odom frame in the map frame (default: identity)",
+    )  # fmt: skip
+    p.add_argument("--laser-yaw", type=float, default=0.0, help="scanner yaw on the robot, rad")
+    p.add_argument("--scan-timeout", type=float, default=0.5, help="stale scan after s")
+    p.add_argument("--odom-timeout", type=float, default=0.5, help="stale odometry after s")
+    p.add_argument("--rate-hz", type=float, default=None, help="nominal control rate (10)")
+    p.add_argument("--no-plot", action="store_true", help="write the CSV only")
+    p.set_defaults(func=_replay)
+
+
+def _add_language_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``lim2n parse`` and ``lim2n listen`` (issue 5); their handlers import lazily."""
+    from lim2n.llm.cli import add_commands
+
+    add_commands(sub)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``lim2n``."""
     parser = argparse.ArgumentParser(prog="lim2n", description=__doc__)
@@ -37,6 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--max-steps", type=int, default=400, help="episode step limit")
     demo.add_argument("--frame-stride", type=int, default=2, help="keep every n-th frame")
     demo.set_defaults(func=_demo)
+    _add_sketch_commands(sub)
+    _add_language_commands(sub)
+    _add_replay_command(sub)
     return parser
 
 

@@ -110,6 +110,16 @@ def from_dict(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
         raise TypeError(f"{cls!r} is not a dataclass")
     if not isinstance(data, Mapping):
         raise ConfigError(f"{where or cls.__name__}: expected a mapping, got {data!r}")
+    presets = getattr(cls, "PRESETS", None)
+    if isinstance(presets, Mapping) and data.get("preset"):
+        # A named preset supplies the defaults; keys given beside it win.
+        name = data["preset"]
+        if name not in presets:
+            raise ConfigError(
+                f"{where or cls.__name__}.preset: unknown preset {name!r}; "
+                f"choose one of: {', '.join(sorted(presets))}"
+            )
+        data = {**presets[name], **data}
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = [k for k in data if k not in fields]

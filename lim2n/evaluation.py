@@ -47,11 +47,19 @@ def run_env_config(model: Path) -> EnvConfig | None:
     return None
 
 
-def run_episode(env: gym.Env[Any, Any], act: Policy, seed: int | None = None) -> dict[str, Any]:
-    """One episode of ``act`` in ``env``; the outcome, the failure flags and the path."""
-    obs, info = env.reset(seed=seed)
+def run_episode(
+    env: gym.Env[Any, Any],
+    act: Policy,
+    seed: int | None = None,
+    options: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """One episode of ``act`` in ``env``: the outcome, the failure flags, the path, and the
+    social and following metrics."""
+    obs, info = env.reset(seed=seed, options=options)
     u: Any = env.unwrapped
-    steps, path = 0, 0.0
+    steps, path, intrusions = 0, 0.0, 0
+    min_ped = math.inf
+    vip: list[float] = []
     prev = u.robot.position
     truncated = False
     while True:
@@ -60,6 +68,10 @@ def run_episode(env: gym.Env[Any, Any], act: Policy, seed: int | None = None) ->
         pos = u.robot.position
         path += math.dist(prev, pos)
         prev = pos
+        min_ped = min(min_ped, float(info["pedestrian_distance"]))
+        intrusions += bool(info["personal_space_intrusion"])
+        if math.isfinite(info["vip_distance"]):
+            vip.append(float(info["vip_distance"]))
         if terminated or truncated:
             break
     return {
@@ -75,6 +87,10 @@ def run_episode(env: gym.Env[Any, Any], act: Policy, seed: int | None = None) ->
         "timeout": bool(truncated and not info["collision"]),
         "time_s": steps * float(u.config.dt),
         "path_m": path,
+        "min_pedestrian_distance": min_ped,
+        "intrusion_share": intrusions / steps,
+        "follow_band_fraction": float(info["follow_band_fraction"]),
+        "mean_vip_distance": float(np.mean(vip)) if vip else None,
     }
 
 

@@ -5,17 +5,22 @@ max_steps: 500             # truncation limit, steps
 goal_tolerance: 0.3        # m from robot centre to goal that counts as reached
 randomize_obstacles: true  # two random squares and four random segments per episode
 robot:                     # unicycle, forward only
+  kind: unicycle           # or holonomic: a Mecanum base, action (vx, vy, w)
   radius: 0.2              # m
   v_max: 0.6               # m/s
+  v_min: 0.0               # m/s; below 0 allows reversing
+  vy_max: 0.4              # m/s sideways (holonomic only)
   w_max: 1.5               # rad/s
   a_max: 1.5               # m/s^2
   alpha_max: 4.0           # rad/s^2
-lidar:                     # RPLIDAR A1
+lidar:                     # RPLIDAR A1 (noise-free; preset: rplidar_a1 adds its noise)
+  preset: ""               # a named set of values the keys below override
   num_beams: 360
   fov: 6.283185307179586   # rad (a full turn)
   range_min: 0.15          # m
   range_max: 12.0          # m
   noise_std: 0.0           # m, Gaussian on hits
+  noise_rel: 0.0           # more noise std as a fraction of the range
   dropout: 0.0             # probability a beam returns nothing
 world:
   map: apartment           # built-in name or path to a map YAML

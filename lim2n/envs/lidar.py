@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 from numba import njit
@@ -32,8 +33,29 @@ EMPTY_CIRCLES: FloatArray = np.zeros((0, 3), dtype=np.float64)
 
 @dataclass(frozen=True)
 class LidarConfig:
-    """A 2D laser scanner. Defaults are those of an RPLIDAR A1 (the paper's robot)."""
+    """A 2D laser scanner. Defaults are those of an RPLIDAR A1 (the paper's robot), noise-free.
 
+    ``preset`` names a set of values (``PRESETS``) that a config dict or YAML starts from;
+    keys given beside it override them, e.g. ``lidar: {preset: rplidar_a1, dropout: 0.0}``.
+    In Python use :meth:`from_preset`.
+    """
+
+    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {
+        # Slamtec RPLIDAR A1 datasheet: 0.15-12 m, 360° scan; accuracy about 1% of the range
+        # (plus a few mm of jitter up close); dark or glancing surfaces drop some returns.
+        "rplidar_a1": {
+            "num_beams": 360,
+            "fov": 2 * math.pi,
+            "range_min": 0.15,
+            "range_max": 12.0,
+            "noise_std": 0.003,
+            "noise_rel": 0.01,
+            "dropout": 0.02,
+        },
+    }
+
+    preset: str = ""
+    """Name of the preset this config started from (empty: none); see ``PRESETS``."""
     num_beams: int = 360
     """Beams per scan."""
     fov: float = 2 * math.pi
@@ -44,6 +66,8 @@ class LidarConfig:
     """Longest range in m; beams that hit nothing return it."""
     noise_std: float = 0.0
     """Standard deviation of additive Gaussian range noise on hits, in m."""
+    noise_rel: float = 0.0
+    """More noise std as a fraction of the range (0.01: 1 cm at 1 m); adds to noise_std."""
     dropout: float = 0.0
     """Probability that a beam returns no echo (reported as range_max)."""
 
@@ -56,10 +80,23 @@ class LidarConfig:
             raise ValueError(
                 f"need 0 <= range_min < range_max, got {self.range_min} and {self.range_max}"
             )
-        if self.noise_std < 0:
-            raise ValueError(f"noise_std must be >= 0 m, got {self.noise_std}")
+        if self.noise_std < 0 or self.noise_rel < 0:
+            raise ValueError(
+                f"noise_std and noise_rel must be >= 0, got {self.noise_std}, {self.noise_rel}"
+            )
         if not 0 <= self.dropout < 1:
             raise ValueError(f"dropout must be a probability in [0, 1), got {self.dropout}")
+        if self.preset and self.preset not in self.PRESETS:
+            raise ValueError(
+                f"unknown lidar preset {self.preset!r}; choose one of {sorted(self.PRESETS)}"
+            )
+
+    @classmethod
+    def from_preset(cls, name: str, **overrides: Any) -> LidarConfig:
+        """The config of preset ``name``, with ``overrides`` (field name -> value) applied."""
+        if name not in cls.PRESETS:
+            raise ValueError(f"unknown lidar preset {name!r}; choose one of {sorted(cls.PRESETS)}")
+        return cls(**{**cls.PRESETS[name], **overrides, "preset": name})
 
     @property
     def angle_increment(self) -> float:
@@ -326,9 +363,10 @@ class Lidar:
             ranges,
         )
         if rng is not None:
-            if cfg.noise_std > 0:
+            if cfg.noise_std > 0 or cfg.noise_rel > 0:
                 hit = ranges < cfg.range_max
-                ranges += np.where(hit, rng.normal(0.0, cfg.noise_std, ranges.shape[0]), 0.0)
+                std = cfg.noise_std + cfg.noise_rel * ranges
+                ranges += np.where(hit, rng.normal(0.0, 1.0, ranges.shape[0]) * std, 0.0)
             if cfg.dropout > 0:
                 ranges[rng.random(ranges.shape[0]) < cfg.dropout] = cfg.range_max
         np.clip(ranges, cfg.range_min, cfg.range_max, out=ranges)

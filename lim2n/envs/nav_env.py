@@ -27,9 +27,9 @@ from lim2n.envs.constraints import (
 )
 from lim2n.envs.geometry import point_polygon_distance, point_segments_distance, rectangle
 from lim2n.envs.lidar import Lidar
-from lim2n.envs.observation import OBSERVATION_TYPES, CompositeObservation, parse_params
+from lim2n.envs.observation import build_observation
 from lim2n.envs.pedestrians import Crowd, PedestrianSpec
-from lim2n.envs.robot import UnicycleRobot
+from lim2n.envs.robot import make_robot
 from lim2n.envs.tasks import TASK_MODES, TaskMode
 from lim2n.envs.types import Array, FloatArray
 from lim2n.envs.world import World
@@ -66,7 +66,10 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     ## Action
     ``Box(-1, 1, (2,))``: ``a[0]`` maps linearly to forward speed ``v`` in [0, v_max] m/s
     (never backwards: the real robot has no rear laser) and ``a[1]`` to turn rate ``w`` in
-    [-w_max, w_max] rad/s; acceleration limits apply.
+    [-w_max, w_max] rad/s; acceleration limits apply. With ``robot: {kind: holonomic}`` (a
+    Mecanum base) it is ``Box(-1, 1, (3,))``: forward ``vx``, sideways ``vy`` in
+    [-vy_max, vy_max] and ``w``, and the ``velocity`` observation has those three entries;
+    ``robot.v_min < 0`` allows reversing.
 
     ## Rewards
     ``success`` on completing the task, ``collision`` on touching an obstacle or a person,
@@ -130,7 +133,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         cfg = self.config
         self.world = World(cfg.world)
         self.lidar = Lidar(cfg.lidar)
-        self.robot = UnicycleRobot(cfg.robot)
+        self.robot = make_robot(cfg.robot)
         self.crowd = Crowd(cfg.pedestrians)
         self.metadata = {**self.metadata, "render_fps": round(1.0 / cfg.dt)}
         self.goal: FloatArray = np.zeros(2)
@@ -144,11 +147,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.steps = 0
         self.trail: list[tuple[float, float]] = []
         self._prev_distance = 0.0
-        parts = {
-            name: OBSERVATION_TYPES[name](self, parse_params(name, params))
-            for name, params in cfg.observation.types.items()
-        }
-        self.observation_type = CompositeObservation(parts, cfg.observation.flatten)
+        self.observation_type = build_observation(
+            self, cfg.observation.types, cfg.observation.flatten
+        )
         self.observation_space = self.observation_type.space()
         self.action_space = self.robot.action_space()
         self._renderer: Any = None

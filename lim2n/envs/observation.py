@@ -145,18 +145,48 @@ class GoalObservation(ObservationType):
 
 @register_observation("velocity")
 class VelocityObservation(ObservationType):
-    """The robot's own velocity: ``[v / v_max, w / w_max]``."""
+    """The robot's own velocity: ``[v / v_max, w / w_max]``, or ``[vx / v_max, vy / vy_max,
+    w / w_max]`` for a holonomic robot. The first entry's low bound is ``v_min / v_max``
+    (0 for a forward-only robot)."""
+
+    def __init__(self, env: NavEnv, params: Any) -> None:
+        super().__init__(env, params)
+        cfg = env.robot.config
+        self.holonomic = cfg.kind == "holonomic"
+        self.v_low = cfg.v_min / cfg.v_max
 
     def space(self) -> spaces.Box:
-        return spaces.Box(np.array([0.0, -1.0], np.float32), np.array([1.0, 1.0], np.float32))
+        if self.holonomic:
+            low = np.array([self.v_low, -1.0, -1.0], np.float32)
+        else:
+            low = np.array([self.v_low, -1.0], np.float32)
+        return spaces.Box(low, np.ones_like(low), dtype=np.float32)
 
     def observe(self) -> Array:
         r = self.env.robot
         cfg = r.config
-        return np.array(
-            [min(max(r.v / cfg.v_max, 0.0), 1.0), min(max(r.w / cfg.w_max, -1.0), 1.0)],
-            dtype=np.float32,
-        )
+        v = min(max(r.v / cfg.v_max, self.v_low), 1.0)
+        w = min(max(r.w / cfg.w_max, -1.0), 1.0)
+        if self.holonomic:
+            vy = min(max(r.vy / cfg.vy_max, -1.0), 1.0)
+            return np.array([v, vy, w], dtype=np.float32)
+        return np.array([v, w], dtype=np.float32)
+
+
+def build_observation(
+    env: Any, types: dict[str, dict[str, Any]], flatten: bool
+) -> CompositeObservation:
+    """The observation of ``env`` made of the named ``types`` (name -> params), in order.
+
+    ``env`` is a :class:`NavEnv` or anything with the attributes the types read (``scan``,
+    ``robot``, ``target``, ``crowd``, ``lidar``, ``np_random``), such as the real-robot
+    adapter in :mod:`lim2n.hw.observation`.
+    """
+    parts = {
+        name: OBSERVATION_TYPES[name](env, parse_params(name, params))
+        for name, params in types.items()
+    }
+    return CompositeObservation(parts, flatten)
 
 
 class CompositeObservation:

@@ -1,9 +1,10 @@
-"""Robot kinematics: a unicycle with speed and acceleration limits, driven by (v, w)."""
+"""Robot kinematics: a unicycle driven by (v, w), or a holonomic (Mecanum) base by (vx, vy, w)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from gymnasium import spaces
@@ -13,33 +14,51 @@ from lim2n.envs.types import FloatArray
 
 @dataclass(frozen=True)
 class RobotConfig:
-    """A differential-drive (unicycle) robot. Forward only: the real robot has no rear laser."""
+    """The robot base: a differential-drive unicycle or a holonomic (Mecanum) base.
 
+    Forward only by default (``v_min = 0``), as in the paper: its robot has no rear laser, so
+    the policy never learns to back into what it cannot see. A holonomic base may also slide
+    sideways (``vy_max``): the side beams of a 360° scanner see where it goes. Set ``v_min``
+    below 0 to allow reversing on a robot whose scanner sees clearly behind.
+    """
+
+    kind: Literal["unicycle", "holonomic"] = "unicycle"
+    """``unicycle``: action (v, w); ``holonomic``: action (vx, vy, w) in the robot frame."""
     radius: float = 0.2
     """Footprint radius in m."""
     v_max: float = 0.6
     """Top forward speed in m/s."""
+    v_min: float = 0.0
+    """Slowest forward speed in m/s; below 0 allows reversing (at most v_max backwards)."""
+    vy_max: float = 0.4
+    """Top sideways speed in m/s (holonomic only)."""
     w_max: float = 1.5
     """Top turn rate in rad/s."""
     a_max: float = 1.5
-    """Linear acceleration limit in m/s^2."""
+    """Linear acceleration limit in m/s^2 (on the planar velocity vector when holonomic)."""
     alpha_max: float = 4.0
     """Angular acceleration limit in rad/s^2."""
 
     def __post_init__(self) -> None:
-        for name in ("radius", "v_max", "w_max", "a_max", "alpha_max"):
+        if self.kind not in ROBOT_KINDS:
+            raise ValueError(f"robot.kind must be one of {sorted(ROBOT_KINDS)}, got {self.kind!r}")
+        for name in ("radius", "v_max", "vy_max", "w_max", "a_max", "alpha_max"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"robot.{name} must be > 0, got {getattr(self, name)}")
+        if not -self.v_max <= self.v_min <= 0:
+            raise ValueError(f"robot.v_min must be in [-v_max, 0] m/s, got {self.v_min}")
 
 
 class UnicycleRobot:
-    """State ``(x, y, theta, v, w)``; actions in [-1, 1]^2 map to v in [0, v_max], w in
+    """State ``(x, y, theta, v, w)``; actions in [-1, 1]^2 map to v in [v_min, v_max], w in
     [-w_max, w_max], then acceleration limits apply over one step of ``dt`` seconds."""
 
     def __init__(self, config: RobotConfig | None = None) -> None:
         self.config = config or RobotConfig()
         self.x = self.y = self.theta = 0.0
         self.v = self.w = 0.0
+        self.vy = 0.0
+        """Sideways speed in m/s (always 0 for a unicycle)."""
 
     @property
     def radius(self) -> float:
@@ -67,14 +86,20 @@ class UnicycleRobot:
 
     def command(self, action: FloatArray) -> tuple[float, float]:
         """The velocity command ``(v, w)`` in m/s, rad/s that a normalised action asks for."""
+        vx, _, w = self.twist(action)
+        return vx, w
+
+    def twist(self, action: FloatArray) -> tuple[float, float, float]:
+        """The body-frame velocity command ``(vx, vy, w)`` in m/s, m/s, rad/s of an action."""
         a0 = min(1.0, max(-1.0, float(action[0])))
         a1 = min(1.0, max(-1.0, float(action[1])))
-        return 0.5 * (a0 + 1.0) * self.config.v_max, a1 * self.config.w_max
+        cfg = self.config
+        return cfg.v_min + 0.5 * (a0 + 1.0) * (cfg.v_max - cfg.v_min), 0.0, a1 * cfg.w_max
 
     def reset(self, pose: tuple[float, float, float]) -> None:
         """Place the robot at rest at ``pose``."""
         self.x, self.y, self.theta = (float(p) for p in pose)
-        self.v = self.w = 0.0
+        self.v = self.w = self.vy = 0.0
 
     def step(self, action: FloatArray, dt: float) -> None:
         """Apply a normalised action for ``dt`` seconds."""
@@ -91,3 +116,63 @@ class UnicycleRobot:
         self.x += self.v * dt * math.cos(mid)
         self.y += self.v * dt * math.sin(mid)
         self.theta = math.remainder(self.theta + self.w * dt, math.tau)
+
+
+class HolonomicRobot(UnicycleRobot):
+    """A Mecanum base: state adds the sideways speed ``vy``; actions in [-1, 1]^3 map to
+    ``vx`` in [v_min, v_max], ``vy`` in [-vy_max, vy_max] and ``w`` in [-w_max, w_max].
+
+    The acceleration limit ``a_max`` bounds the change of the planar velocity vector, so a
+    diagonal start is no quicker than a straight one.
+    """
+
+    @property
+    def world_velocity(self) -> FloatArray:
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return np.array([self.v * c - self.vy * s, self.v * s + self.vy * c])
+
+    def action_space(self) -> spaces.Box:
+        """Normalised action ``[forward, sideways, angular]`` in [-1, 1] each."""
+        return spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+
+    def twist(self, action: FloatArray) -> tuple[float, float, float]:
+        a0, a1, a2 = (min(1.0, max(-1.0, float(action[i]))) for i in range(3))
+        cfg = self.config
+        return (
+            cfg.v_min + 0.5 * (a0 + 1.0) * (cfg.v_max - cfg.v_min),
+            a1 * cfg.vy_max,
+            a2 * cfg.w_max,
+        )
+
+    def step(self, action: FloatArray, dt: float) -> None:
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape[0] != 3 or not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be 3 finite numbers (vx, vy, w), got {list(a)}")
+        cfg = self.config
+        vx_cmd, vy_cmd, w_cmd = self.twist(a)
+        dvx, dvy = vx_cmd - self.v, vy_cmd - self.vy
+        change = math.hypot(dvx, dvy)
+        limit = cfg.a_max * dt
+        if change > limit:
+            dvx, dvy = dvx * limit / change, dvy * limit / change
+        self.v += dvx
+        self.vy += dvy
+        dw = cfg.alpha_max * dt
+        self.w = min(self.w + dw, max(self.w - dw, w_cmd))
+        mid = self.theta + 0.5 * self.w * dt
+        c, s = math.cos(mid), math.sin(mid)
+        self.x += (self.v * c - self.vy * s) * dt
+        self.y += (self.v * s + self.vy * c) * dt
+        self.theta = math.remainder(self.theta + self.w * dt, math.tau)
+
+
+ROBOT_KINDS: dict[str, type[UnicycleRobot]] = {
+    "unicycle": UnicycleRobot,
+    "holonomic": HolonomicRobot,
+}
+
+
+def make_robot(config: RobotConfig | None = None) -> UnicycleRobot:
+    """The robot of ``config.kind``."""
+    cfg = config or RobotConfig()
+    return ROBOT_KINDS[cfg.kind](cfg)

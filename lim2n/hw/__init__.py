@@ -1,4 +1,32 @@
-"""Real-robot bridges (issue 9): ROS 2 node, recorded-bag replay, Mecanum kinematics.
+"""Real-robot bridges: the policy's observation from real data, the control loop, a ROS 2 node
+and recorded-bag replay.
 
-Not built yet: this package holds no code until the real-robot issue lands.
+The pure-Python parts are imported here; :mod:`lim2n.hw.ros_node` (needs a ROS 2 install)
+and :mod:`lim2n.hw.replay` (needs ``pip install 'lim2n[hw]'``) are imported on use.
 """
+
+from lim2n.hw.controller import BridgeController, Command, ControllerConfig, controller_for
+from lim2n.hw.messages import Odometry, Persons
+from lim2n.hw.observation import (
+    BridgeError,
+    LaserScanData,
+    NavEnvAdapter,
+    NonFiniteInput,
+    NotReady,
+    ScanResampler,
+)
+
+__all__ = [
+    "BridgeController",
+    "BridgeError",
+    "Command",
+    "ControllerConfig",
+    "LaserScanData",
+    "NavEnvAdapter",
+    "NonFiniteInput",
+    "NotReady",
+    "Odometry",
+    "Persons",
+    "ScanResampler",
+    "controller_for",
+]

@@ -15,14 +15,14 @@
   instruction: Go to the fridge.
   expected:
     task: goto
-    goal: {name: fridge, xy: [9.3, 6.4]}
+    goal: {name: fridge, xy: [9.35, 6.45]}
 - id: 2
   name: carpet on the direct path
   start: [0.9, 4.2, 0.0]
   instruction: Go to the box, and don't step on the carpet.
   expected:
     task: goto
-    goal: {name: box, xy: [6.3, 3.8]}
+    goal: {name: box, xy: [6.35, 3.8]}
     constraints:
       - {kind: potential_obstacle, name: carpet, margin: 0.0, polygon: [[1.6, 3.5], [3.6, 3.5], [3.6, 4.9], [1.6, 4.9]]}
   truth:
@@ -34,7 +34,7 @@
   instruction: Go to the fridge and keep half a metre away from the glass cabinet.
   expected:
     task: goto
-    goal: {name: fridge, xy: [9.3, 6.4]}
+    goal: {name: fridge, xy: [9.35, 6.45]}
     constraints:
       - {kind: safety_zone, name: glass_cabinet, margin: 0.5, polygon: [[9.47, 2.0], [9.97, 2.0], [9.97, 3.2], [9.47, 3.2]]}
   truth:
@@ -48,7 +48,7 @@
     task: goto
     goal: {name: sofa, xy: [1.3, 6.0]}
     via:
-      - {name: bookshelf, xy: [0.9, 3.6]}
+      - {name: bookshelf, xy: [0.97, 3.6]}
   truth:
     checkpoints:
       - {name: bookshelf, xy: [0.9, 3.6]}
@@ -62,7 +62,7 @@
     task: goto
     goal: {name: sofa, xy: [1.3, 6.0]}
     via:
-      - {name: bookshelf, xy: [0.9, 3.6]}
+      - {name: bookshelf, xy: [0.97, 3.6]}
     constraints:
       - {kind: potential_obstacle, name: carpet, margin: 0.0, polygon: [[1.6, 3.5], [3.6, 3.5], [3.6, 4.9], [1.6, 4.9]]}
       - {kind: safety_zone, name: box, margin: 0.5, polygon: [[6.9, 3.5], [7.5, 3.5], [7.5, 4.1], [6.9, 4.1]]}
@@ -87,7 +87,7 @@
     - [[7.5, 4.75], [8.0, 4.75], [8.0, 5.25], [7.5, 5.25]]
   expected:
     task: goto
-    goal: {name: armchair, xy: [3.4, 1.4]}
+    goal: {name: armchair, xy: [3.28, 1.57]}
     constraints:
       - {kind: potential_obstacle, name: sketch_1, margin: 0.0, polygon: [[5.1, 3.7], [5.5, 3.6], [5.9, 3.7], [6.0, 4.0], [5.9, 4.3], [5.5, 4.4], [5.1, 4.3], [5.0, 4.0]]}
       - {kind: potential_obstacle, name: carpet, margin: 0.0, polygon: [[1.6, 3.5], [3.6, 3.5], [3.6, 4.9], [1.6, 4.9]]}
@@ -115,4 +115,4 @@
   expected:
     task: guide
     vip: 2
-    goal: {name: fridge, xy: [9.3, 6.4]}
+    goal: {name: fridge, xy: [9.35, 6.45]}

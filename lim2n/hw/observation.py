@@ -1,0 +1,521 @@
+"""The policy's observation built from real robot data: a LaserScan, odometry, tracked persons.
+
+:class:`NavEnvAdapter` stands in for :class:`~lim2n.envs.nav_env.NavEnv` towards the code
+that turns a state into an observation, so the real robot reuses that code instead of a copy:
+the observation types of :mod:`lim2n.envs.observation`, :func:`~lim2n.envs.nav_env.merge_scan`
+with the told constraints (:class:`~lim2n.envs.constraints.RegionSet`) as virtual obstacles,
+and Task Mode Processing (:data:`~lim2n.envs.tasks.TASK_MODES`) for the goal g^t.
+
+Frames. The mission and the constraints are in the ``map`` frame, odometry in ``odom``; the
+adapter works in ``map``, placing the robot there through the map→odom transform (the pose
+of ``odom`` in ``map``: identity by default, set it from localisation with
+:meth:`NavEnvAdapter.set_map_to_odom`). Tracked persons come in the robot frame (``robot``:
+x ahead, y left) or in ``odom``; their velocities are absolute, expressed in that frame.
+
+Example:
+    >>> import math, numpy as np
+    >>> from lim2n.envs.config import EnvConfig
+    >>> from lim2n.hw.observation import LaserScanData, NavEnvAdapter
+    >>> adapter = NavEnvAdapter(EnvConfig())
+    >>> adapter.set_mission({"task": "goto", "goal": {"xy": [2.0, 0.0]}})
+    >>> adapter.update_scan(LaserScanData(np.full(720, 3.0), -math.pi, math.pi / 360))
+    >>> adapter.update_odometry(0.0, 0.0, 0.0)
+    >>> obs = adapter.observe()
+    >>> obs["scan"].shape, [round(float(v), 3) for v in obs["goal"]]
+    ((360,), [0.167, 0.0, 1.0])
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from lim2n.envs.config import EnvConfig
+from lim2n.envs.constraints import (
+    Constraint,
+    Mission,
+    RegionSet,
+    constraints_from,
+    mission_from,
+)
+from lim2n.envs.lidar import Lidar, LidarConfig
+from lim2n.envs.nav_env import merge_scan
+from lim2n.envs.observation import build_observation
+from lim2n.envs.robot import make_robot
+from lim2n.envs.tasks import TASK_MODES, TaskMode
+from lim2n.envs.types import Array, FloatArray
+
+Frame = Literal["robot", "odom"]
+
+# Observation params that simulate sensing errors in training; real data brings its own.
+_TRAINING_NOISE = ("position_noise", "velocity_noise", "miss_prob")
+
+
+class BridgeError(ValueError):
+    """Real-robot input cannot give an observation; the message says what is wrong."""
+
+
+class NotReady(BridgeError):
+    """Something the observation needs has not arrived yet (a scan, odometry, the VIP)."""
+
+
+class NonFiniteInput(BridgeError):
+    """A NaN or infinity where a finite number is needed (pose, velocity, a person)."""
+
+
+@dataclass(frozen=True)
+class LaserScanData:
+    """A ``sensor_msgs/LaserScan`` as plain data: beam ``i`` looks at ``angle_min + i *
+    angle_increment`` rad in the laser frame (counter-clockwise; a negative increment is a
+    clockwise scanner). Ranges outside ``[range_min, range_max]``, 0, inf and NaN are
+    no-returns, as the ROS message defines them."""
+
+    ranges: FloatArray
+    angle_min: float
+    angle_increment: float
+    range_min: float = 0.0
+    range_max: float = math.inf
+
+    def __post_init__(self) -> None:
+        try:
+            ranges = np.asarray(self.ranges, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise BridgeError(f"scan ranges must be numbers, got {self.ranges!r}") from exc
+        if ranges.shape[0] < 1:
+            raise BridgeError("scan has no ranges")
+        object.__setattr__(self, "ranges", ranges)
+        for name in ("angle_min", "angle_increment", "range_min"):
+            value = float(getattr(self, name))
+            if not math.isfinite(value):
+                raise NonFiniteInput(f"scan {name} must be finite, got {value}")
+            object.__setattr__(self, name, value)
+        if self.angle_increment == 0.0 and ranges.shape[0] > 1:
+            raise BridgeError("scan angle_increment is 0 with more than one beam")
+        if math.isnan(self.range_max):
+            raise NonFiniteInput("scan range_max is NaN")
+
+
+class ScanResampler:
+    """Resample any LaserScan to the policy lidar's beams, min-pooling, so thin obstacles
+    survive: each policy beam takes the nearest valid return among the source beams whose
+    angle falls in its sector (its angle ± half an increment).
+
+    A sector no source beam falls in (a source sparser than the policy's lidar) takes its
+    nearest source beam; a sector outside the source's field of view takes ``unseen_range``
+    (default: the policy's ``range_max``, what the simulator reports for "no echo"). A sector
+    whose source beams all lack a return reads ``range_max``. ``laser_yaw`` is the scanner's
+    mounting yaw on the robot in rad (pi for a scanner mounted backwards).
+    """
+
+    def __init__(
+        self, lidar: LidarConfig, laser_yaw: float = 0.0, unseen_range: float | None = None
+    ) -> None:
+        if not math.isfinite(laser_yaw):
+            raise BridgeError(f"laser_yaw must be finite, got {laser_yaw}")
+        self.lidar = lidar
+        self.laser_yaw = float(laser_yaw)
+        self.unseen_range = lidar.range_max if unseen_range is None else float(unseen_range)
+        self.valid_fraction = 0.0
+        """Share of source beams with a return in the last scan."""
+        self._layout: tuple[int, float, float] | None = None
+        self._sector = np.zeros(0, dtype=np.int64)
+        self._fill = np.zeros(0, dtype=np.int64)
+        self._unseen = np.zeros(0, dtype=bool)
+
+    def _plan(self, n: int, angle_min: float, inc: float) -> None:
+        """Which policy sector each source beam falls in, and how empty sectors fill."""
+        cfg = self.lidar
+        m = cfg.num_beams
+        t_inc = cfg.angle_increment
+        start = cfg.angle_min - 0.5 * t_inc
+        src = angle_min + self.laser_yaw + inc * np.arange(n, dtype=np.float64)
+        rel = np.mod(src - start, 2 * math.pi)
+        sector = np.floor(rel / t_inc).astype(np.int64)
+        if cfg.fov >= 2 * math.pi - 1e-9:
+            sector %= m  # rounding may put a beam just past the last sector: it wraps to 0
+        sector[(sector < 0) | (sector >= m)] = -1
+        covered = np.zeros(m, dtype=bool)
+        covered[sector[sector >= 0]] = True
+        # Empty sectors: the source beam nearest in angle, if it is within one source step.
+        target = cfg.angle_min + t_inc * np.arange(m, dtype=np.float64)
+        gap = np.abs(np.remainder(src[None, :] - target[:, None] + math.pi, 2 * math.pi) - math.pi)
+        nearest = gap.argmin(axis=1)
+        near_ok = gap[np.arange(m), nearest] <= max(abs(inc), 1e-12) * (1 + 1e-9)
+        self._sector = sector
+        self._fill = np.where(~covered & near_ok, nearest, -1)
+        self._unseen = ~covered & ~near_ok
+        self._layout = (n, angle_min, inc)
+
+    def __call__(self, scan: LaserScanData) -> FloatArray:
+        """The policy-layout ranges in m, in ``[range_min, range_max]`` of the policy lidar."""
+        cfg = self.lidar
+        r = scan.ranges
+        layout = (r.shape[0], scan.angle_min, scan.angle_increment)
+        if layout != self._layout:
+            self._plan(*layout)
+        with np.errstate(invalid="ignore"):
+            valid = np.isfinite(r) & (r > 0.0) & (r >= scan.range_min) & (r <= scan.range_max)
+        self.valid_fraction = float(valid.mean())
+        src = np.where(valid, r, np.inf)
+        out = np.full(cfg.num_beams, np.inf)
+        inside = self._sector >= 0
+        np.minimum.at(out, self._sector[inside], src[inside])
+        fill = self._fill >= 0
+        out[fill] = src[self._fill[fill]]
+        out[~np.isfinite(out)] = cfg.range_max
+        out[self._unseen] = self.unseen_range
+        np.clip(out, cfg.range_min, cfg.range_max, out=out)
+        return out
+
+
+class TrackedCrowd:
+    """The tracked persons in the shape Task Mode Processing and the ``pedestrians``
+    observation read from the simulator's crowd (map frame; arrays indexed by slot).
+
+    The VIP of the mission, once seen, keeps slot 0 (a task mode holds on to its slot) and
+    its last seen position while the tracker loses it; ``vip_age`` says for how long.
+    """
+
+    def __init__(self, radius: float, vip: int | None = None) -> None:
+        self.radius = radius
+        self.vip = vip
+        self.vip_seen_at = -math.inf
+        self.now = 0.0
+        self._vip_state: tuple[FloatArray, FloatArray] | None = None
+        self.set(np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros((0, 2)), 0.0)
+
+    def set(self, ids: Array, positions: FloatArray, velocities: FloatArray, now: float) -> None:
+        """Replace the persons (map frame) with these, observed at time ``now`` (s)."""
+        ids = np.asarray(ids, dtype=np.int64).reshape(-1)
+        positions = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+        velocities = np.asarray(velocities, dtype=np.float64).reshape(-1, 2)
+        self.now = now
+        if self.vip is not None:
+            hit = np.flatnonzero(ids == self.vip)
+            if hit.size:
+                i = int(hit[0])
+                self._vip_state = (positions[i].copy(), velocities[i].copy())
+                self.vip_seen_at = now
+                keep = np.arange(ids.shape[0]) != i
+                ids, positions, velocities = ids[keep], positions[keep], velocities[keep]
+            if self._vip_state is not None:
+                # A lost VIP stays where it was last seen, standing still.
+                p, v = self._vip_state
+                moving = self.vip_seen_at == now
+                ids = np.concatenate([[self.vip], ids])
+                positions = np.concatenate([p[None], positions])
+                velocities = np.concatenate([(v if moving else np.zeros(2))[None], velocities])
+        n = ids.shape[0]
+        self.ids: np.ndarray = ids
+        self.positions: FloatArray = positions
+        self.velocities: FloatArray = velocities
+        self.radii: FloatArray = np.full(n, self.radius)
+        # Read and written by the guiding task mode, which steers a simulated VIP; unused here.
+        self.goals: FloatArray = positions.copy()
+        self.speeds: FloatArray = np.zeros(n)
+        self.pinned: np.ndarray = np.zeros(n, dtype=bool)
+        self.routes: list[list[FloatArray]] = [[] for _ in range(n)]
+
+    @property
+    def vip_age(self) -> float:
+        """Seconds since the VIP was last tracked (inf: never, or no VIP)."""
+        return self.now - self.vip_seen_at
+
+    def __len__(self) -> int:
+        return int(self.positions.shape[0])
+
+    def index_of(self, pid: int) -> int:
+        """The slot of the person with id ``pid``."""
+        hits = np.flatnonzero(self.ids == pid)
+        if hits.size == 0:
+            raise KeyError(f"no tracked person with id {pid}; ids now: {self.ids.tolist()}")
+        return int(hits[0])
+
+    def circles(self) -> FloatArray:
+        """The bodies as circles (n, 3): cx, cy, r."""
+        return np.concatenate([self.positions, self.radii[:, None]], axis=1)
+
+
+@dataclass
+class _PersonMemory:
+    """Last positions of persons by id, to estimate velocities a tracker does not give."""
+
+    positions: dict[int, FloatArray] = field(default_factory=dict)
+    time: float = -math.inf
+
+
+def _transform(pose: tuple[float, float, float], xy: FloatArray) -> FloatArray:
+    """Points ``xy`` (k, 2) given in the frame whose pose in the parent is ``pose``, in the
+    parent frame."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return np.stack(
+        [pose[0] + c * xy[:, 0] - s * xy[:, 1], pose[1] + s * xy[:, 0] + c * xy[:, 1]], 1
+    )
+
+
+def _rotate(yaw: float, v: FloatArray) -> FloatArray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]], 1)
+
+
+def parse_plan(
+    plan: Mission | dict[str, Any] | str, via_radius: float = 0.5
+) -> tuple[Mission, tuple[Constraint, ...]]:
+    """The mission and constraints of a ``lim2n parse`` JSON plan (a dict, or its JSON
+    text), or of a :class:`Mission` (no constraints)."""
+    if isinstance(plan, Mission):
+        return plan, ()
+    data: Any = plan
+    if isinstance(plan, str):
+        try:
+            data = json.loads(plan)
+        except json.JSONDecodeError as exc:
+            raise BridgeError(f"mission is not valid JSON ({exc}): {plan[:80]!r}") from exc
+    if not isinstance(data, dict):
+        raise BridgeError(f"mission must be a JSON object (a lim2n parse plan), got {data!r}")
+    mission = mission_from(data, "mission", via_radius)
+    return mission, constraints_from(data.get("constraints"), "mission.constraints")
+
+
+class NavEnvAdapter:
+    """A real robot's state presented as the env a policy was trained in.
+
+    It has the attributes the observation types and task modes read from a
+    :class:`~lim2n.envs.nav_env.NavEnv` (``config``, ``scan``, ``real_scan``, ``robot``,
+    ``crowd``, ``lidar``, ``target``, ``goal``, ``np_random``) and fills them from
+    :meth:`update_scan`, :meth:`update_odometry`, :meth:`update_persons` and
+    :meth:`set_mission`; :meth:`observe` then gives the observation the policy expects.
+    Training-only noise in the observation config (pedestrian position and velocity noise,
+    missed detections) is switched off: real data is noisy on its own.
+    """
+
+    def __init__(
+        self,
+        config: EnvConfig | dict[str, Any] | str | Path | None = None,
+        *,
+        laser_yaw: float = 0.0,
+        unseen_range: float | None = None,
+        map_to_odom: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        person_gate: float = 0.6,
+    ) -> None:
+        self.config = EnvConfig.load(config)
+        cfg = self.config
+        self.lidar = Lidar(cfg.lidar)
+        self.robot = make_robot(cfg.robot)
+        self.crowd = TrackedCrowd(cfg.pedestrians.radius)
+        self.np_random = np.random.default_rng(0)
+        self.resampler = ScanResampler(cfg.lidar, laser_yaw, unseen_range)
+        self.real_scan: FloatArray = np.full(self.lidar.num_beams, cfg.lidar.range_max)
+        self.scan: FloatArray = self.real_scan.copy()
+        self.goal: FloatArray = np.zeros(2)
+        self.mission: Mission | None = None
+        self.constraints: tuple[Constraint, ...] = ()
+        self._told = RegionSet.of(())
+        self.task: TaskMode | None = None
+        self.person_gate = person_gate
+        self._memory = _PersonMemory()
+        self._next_id = 0
+        self.has_scan = self.has_odometry = False
+        self.map_to_odom = (0.0, 0.0, 0.0)
+        self.set_map_to_odom(*map_to_odom)
+        types = {
+            name: {k: (0.0 if k in _TRAINING_NOISE else v) for k, v in params.items()}
+            for name, params in cfg.observation.types.items()
+        }
+        self.observation_type = build_observation(self, types, cfg.observation.flatten)
+        self.observation_space = self.observation_type.space()
+        self.action_space = self.robot.action_space()
+
+    @classmethod
+    def from_run(cls, model: str | Path, **kwargs: Any) -> NavEnvAdapter:
+        """The adapter for a trained model, with the env config of its run folder."""
+        from lim2n.evaluation import run_env_config
+
+        cfg = run_env_config(Path(model))
+        if cfg is None:
+            raise BridgeError(
+                f"no config.yaml beside {model} or in its parent folder; the observation must "
+                "match training, so use a model inside the run folder lim2n train wrote"
+            )
+        return cls(cfg, **kwargs)
+
+    # -- what the observation types and task modes read --------------------------------
+    @property
+    def target(self) -> FloatArray:
+        """The task goal g^t in the map frame (Task Mode Processing)."""
+        if self.task is None:
+            raise NotReady("no task yet: set a mission and call observe()")
+        return self.task.target
+
+    @property
+    def told_segments(self) -> FloatArray:
+        """Outline edges (k, 4) of the told constraints in the map frame: the virtual
+        obstacles merged into the scan."""
+        return self._told.segments
+
+    # -- inputs ------------------------------------------------------------------------
+    def set_map_to_odom(self, x: float, y: float, yaw: float) -> None:
+        """The pose of the odometry frame in the map frame (from localisation)."""
+        t = (float(x), float(y), float(yaw))
+        if not all(math.isfinite(v) for v in t):
+            raise NonFiniteInput(f"map->odom transform must be finite, got {t}")
+        self.map_to_odom = t
+
+    def set_mission(
+        self,
+        plan: Mission | dict[str, Any] | str,
+        constraints: Any = None,
+    ) -> None:
+        """A new mission: a :class:`Mission`, a ``lim2n parse`` plan (dict or JSON text), with
+        its constraints (map frame); ``constraints`` replaces the plan's own when given."""
+        mission, told = parse_plan(plan, self.config.task.via_radius)
+        if constraints is not None:
+            told = constraints_from(constraints, "constraints")
+        self.mission = mission
+        self.constraints = told
+        self._told = RegionSet.of(told)
+        # Following with no destination never completes.
+        self.goal = np.array(mission.goal if mission.goal is not None else (math.inf, math.inf))
+        old = self.crowd
+        self.crowd = TrackedCrowd(self.config.pedestrians.radius, mission.vip)
+        self.crowd.set(old.ids, old.positions, old.velocities, old.now)
+        self.task = None
+
+    def update_scan(self, scan: LaserScanData) -> None:
+        """A new laser scan (laser frame), resampled to the policy's beams."""
+        self.real_scan = self.resampler(scan)
+        self.has_scan = True
+
+    def update_odometry(
+        self, x: float, y: float, yaw: float, v: float = 0.0, w: float = 0.0, vy: float = 0.0
+    ) -> None:
+        """The odometry pose (odom frame, m and rad) and body velocity (forward ``v`` and
+        sideways ``vy`` in m/s, turn rate ``w`` in rad/s)."""
+        values = (x, y, yaw, v, w, vy)
+        if not all(math.isfinite(float(a)) for a in values):
+            names = ("x", "y", "yaw", "v", "w", "vy")
+            bad = [n for n, a in zip(names, values, strict=True) if not math.isfinite(float(a))]
+            raise NonFiniteInput(f"odometry {', '.join(bad)} not finite: {values}")
+        t = self.map_to_odom
+        xy = _transform(t, np.array([[float(x), float(y)]]))[0]
+        r = self.robot
+        r.x, r.y = float(xy[0]), float(xy[1])
+        r.theta = math.remainder(float(yaw) + t[2], math.tau)
+        r.v, r.w = float(v), float(w)
+        r.vy = float(vy) if self.config.robot.kind == "holonomic" else 0.0
+        self.has_odometry = True
+
+    def update_persons(
+        self,
+        positions: Array,
+        velocities: Array | None = None,
+        ids: Array | None = None,
+        frame: Frame = "robot",
+        stamp: float | None = None,
+    ) -> None:
+        """Tracked persons (k, 2) in the robot or odom frame, with absolute velocities in that
+        frame. Without ``ids`` (a ``PoseArray``) persons are matched to the last update by
+        the nearest position within ``person_gate`` m; without ``velocities`` these come
+        from the change of position since the last update at time ``stamp`` (s)."""
+        if frame not in ("robot", "odom"):
+            raise BridgeError(f"persons frame must be 'robot' or 'odom', got {frame!r}")
+        pos = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+        if not np.all(np.isfinite(pos)):
+            raise NonFiniteInput("a tracked person's position is not finite")
+        if frame == "robot":
+            r = self.robot
+            pose = (r.x, r.y, r.theta)
+            # The robot's pose is only known in map once odometry arrived.
+            if not self.has_odometry:
+                raise NotReady("persons in the robot frame need odometry first")
+        else:
+            pose = self.map_to_odom
+        world = _transform(pose, pos)
+        now = float(stamp) if stamp is not None else self._memory.time
+        idx = self._associate(world) if ids is None else np.asarray(ids, np.int64).reshape(-1)
+        if idx.shape[0] != world.shape[0]:
+            raise BridgeError(f"{idx.shape[0]} person ids for {world.shape[0]} positions")
+        if velocities is not None:
+            vel = np.asarray(velocities, dtype=np.float64).reshape(-1, 2)
+            if vel.shape != world.shape or not np.all(np.isfinite(vel)):
+                raise NonFiniteInput("person velocities must be finite, one [vx, vy] per person")
+            vel = _rotate(pose[2], vel)
+        else:
+            vel = np.zeros_like(world)
+            dt = now - self._memory.time
+            if 0.0 < dt < 1.0:
+                for k, pid in enumerate(idx.tolist()):
+                    prev = self._memory.positions.get(pid)
+                    if prev is not None:
+                        vel[k] = (world[k] - prev) / dt
+        self._memory = _PersonMemory({int(p): world[k] for k, p in enumerate(idx)}, now)
+        self.crowd.set(idx, world, vel, now)
+
+    def _associate(self, world: FloatArray) -> np.ndarray:
+        """Ids for untracked detections: the nearest previous person within the gate, else a
+        new id (greedy, nearest pairs first)."""
+        prev_ids = list(self._memory.positions)
+        out = np.full(world.shape[0], -1, dtype=np.int64)
+        if prev_ids:
+            prev = np.array([self._memory.positions[i] for i in prev_ids])
+            d = np.hypot(*(world[:, None, :] - prev[None, :, :]).transpose(2, 0, 1))
+            used: set[int] = set()
+            for flat in np.argsort(d, axis=None):
+                k, j = divmod(int(flat), len(prev_ids))
+                if d[k, j] > self.person_gate:
+                    break
+                if out[k] < 0 and j not in used:
+                    out[k] = prev_ids[j]
+                    used.add(j)
+        for slot in np.flatnonzero(out < 0):
+            self._next_id = int(max([self._next_id, *prev_ids])) + 1
+            out[slot] = self._next_id
+        return out
+
+    def clear_persons(self, now: float = 0.0) -> None:
+        """No persons tracked (the tracker went silent); a lost VIP keeps its last place."""
+        self.crowd.set(np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros((0, 2)), now)
+
+    # -- output ------------------------------------------------------------------------
+    def ready(self) -> str:
+        """Empty when :meth:`observe` can run; else what is missing."""
+        if self.mission is None:
+            return "no mission"
+        if not self.has_scan:
+            return "no scan yet"
+        if not self.has_odometry:
+            return "no odometry yet"
+        vip = self.mission.vip
+        if vip is not None and self.task is None and vip not in self.crowd.ids:
+            return f"VIP {vip} not tracked yet"
+        return ""
+
+    def completed(self) -> bool:
+        """Whether the mission's task is done."""
+        return self.task is not None and bool(self.task.completed())
+
+    def observe(self) -> Any:
+        """The observation for the current state; advances the task first (call once per
+        control step). Raises :class:`NotReady` or :class:`NonFiniteInput`, never returns
+        a non-finite value."""
+        missing = self.ready()
+        if missing:
+            raise NotReady(missing)
+        assert self.mission is not None
+        if self.task is None:
+            env: Any = self  # the adapter has what a task mode reads of a NavEnv
+            self.task = TASK_MODES[self.mission.task](env, self.mission, self.config.task)
+        else:
+            self.task.update()
+        self.scan = merge_scan(self.real_scan, self.robot.pose, self._told.segments, self.lidar)
+        obs = self.observation_type.observe()
+        parts = obs.values() if isinstance(obs, dict) else [obs]
+        for part in parts:
+            if not np.all(np.isfinite(part)):
+                raise NonFiniteInput("the observation has a non-finite value; check the inputs")
+        return obs

@@ -1,0 +1,360 @@
+"""``lim2n replay``: a trained policy run on a recorded ROS 1 or ROS 2 bag; CSV and a plot.
+
+The policy sees the recorded scans, odometry and (if recorded) tracked persons through the
+same :class:`~lim2n.hw.controller.BridgeController` the ROS 2 node uses, ticking once per
+scan, so the stop rules (stale inputs, NaN, a blocked scanner) apply as on the robot. It is
+open loop: the recording's robot was driven by someone else, so the commands say what the
+policy would have done at each moment, not where it would have gone.
+
+Needs ``pip install 'lim2n[hw]'`` (rosbags, matplotlib).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lim2n.hw.controller import BridgeController, ControllerConfig, controller_for
+from lim2n.hw.messages import (
+    PERSON_CONVERTERS,
+    odometry_from_msg,
+    scan_from_msg,
+)
+from lim2n.hw.observation import BridgeError, Frame
+
+SCAN_TYPE = "sensor_msgs/msg/LaserScan"
+ODOM_TYPE = "nav_msgs/msg/Odometry"
+PERSON_TYPES = {
+    "spencer_tracking_msgs/msg/TrackedPersons": "spencer",
+    "geometry_msgs/msg/PoseArray": "pose_array",
+}
+COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "yaw",
+    "v_odom",
+    "w_odom",
+    "target_x",
+    "target_y",
+    "goal_distance",
+    "min_range",
+    "persons",
+    "vx",
+    "vy",
+    "w",
+    "reason",
+)
+"""CSV columns: time since the bag's start (s), robot pose in map (m, rad), measured speeds,
+g^t (map), distance to it, nearest merged-scan range (m), persons tracked, the command
+(m/s, m/s, rad/s) and why the robot was stopped (empty while driving)."""
+
+
+@dataclass
+class ReplayResult:
+    """What a replay wrote and saw."""
+
+    csv_path: Path
+    plot_path: Path | None
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    topics: dict[str, str] = field(default_factory=dict)
+    """Role (scan, odom, persons) -> topic used."""
+    scans: np.ndarray | None = None
+    """The merged scans the policy saw, (ticks, beams) in m (NaN before the first scan)."""
+
+    @property
+    def driving(self) -> int:
+        """Ticks on which the policy drove (not stopped)."""
+        return sum(1 for r in self.rows if not r["reason"])
+
+
+def _import_rosbags() -> Any:
+    try:
+        from rosbags import highlevel, typesys
+    except ImportError as exc:
+        raise ImportError(
+            "lim2n replay reads bags with rosbags: pip install 'lim2n[hw]' (or pip install rosbags)"
+        ) from exc
+    return highlevel, typesys
+
+
+def mission_arg(mission: str | None, goal: Sequence[float] | None) -> dict[str, Any]:
+    """The plan from ``--mission`` (a JSON file or JSON text, the ``lim2n parse`` shape) or
+    ``--goal x y`` (a goto mission), in the map frame."""
+    if (mission is None) == (goal is None):
+        raise ValueError("give exactly one of --mission PLAN.json and --goal X Y")
+    if goal is not None:
+        xy = [float(v) for v in goal]
+        if len(xy) != 2 or not all(math.isfinite(v) for v in xy):
+            raise ValueError(f"--goal needs two finite numbers X Y (m, map frame), got {goal}")
+        return {"task": "goto", "goal": {"xy": xy}}
+    assert mission is not None
+    text = mission
+    path = Path(mission)
+    if not mission.lstrip().startswith("{"):
+        if not path.is_file():
+            raise ValueError(f"--mission {mission}: no such file (or give the JSON itself)")
+        text = path.read_text(encoding="utf-8")
+    try:
+        plan = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"--mission: not valid JSON: {exc}") from exc
+    if not isinstance(plan, dict):
+        raise ValueError("--mission must hold one JSON object (a lim2n parse plan)")
+    return plan
+
+
+def _pick(topics: dict[str, str], wanted: str | None, types: Sequence[str], role: str) -> str:
+    """The topic for ``role``: the one given, or the only one of a matching type."""
+    if wanted is not None:
+        if wanted not in topics:
+            raise ValueError(f"{role} topic {wanted!r} is not in the bag; topics: {topics}")
+        if topics[wanted] not in types:
+            raise ValueError(f"{role} topic {wanted!r} has type {topics[wanted]}, not {types}")
+        return wanted
+    found = [t for t, ty in topics.items() if ty in types]
+    if len(found) > 1:
+        raise ValueError(f"the bag has several {role} topics {found}; pick one with --{role}-topic")
+    return found[0] if found else ""
+
+
+def replay(
+    bag: str | Path,
+    model: str | Path,
+    out: str | Path,
+    *,
+    mission: dict[str, Any] | str,
+    scan_topic: str | None = None,
+    odom_topic: str | None = None,
+    persons_topic: str | None = None,
+    persons_frame: Frame = "odom",
+    map_to_odom: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    laser_yaw: float = 0.0,
+    config: ControllerConfig | None = None,
+    plot: bool = True,
+) -> ReplayResult:
+    """Replay ``bag`` through ``model``; write ``out/commands.csv`` and ``out/replay.png``."""
+    highlevel, typesys = _import_rosbags()
+    bag = Path(bag)
+    if not bag.exists():
+        raise ValueError(f"bag {bag}: no such file or folder")
+    cfg = dataclasses.replace(config or ControllerConfig(), persons_frame=persons_frame)
+    ctl = controller_for(model, cfg, laser_yaw=laser_yaw, map_to_odom=map_to_odom)
+    error = ctl.on_mission(mission)
+    if error:
+        raise ValueError(error)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    store = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
+    try:
+        reader_cm = highlevel.AnyReader([bag], default_typestore=store)
+    except Exception as exc:  # rosbags' own error types; the message says what is wrong
+        raise ValueError(f"bag {bag}: cannot open: {exc}") from exc
+    with reader_cm as reader:
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        roles = {
+            "scan": _pick(topics, scan_topic, [SCAN_TYPE], "scan"),
+            "odom": _pick(topics, odom_topic, [ODOM_TYPE], "odom"),
+            "persons": _pick(topics, persons_topic, list(PERSON_TYPES), "persons"),
+        }
+        for role in ("scan", "odom"):
+            if not roles[role]:
+                raise ValueError(f"the bag has no {role} topic; its topics: {topics}")
+        result = _run(reader, ctl, roles, topics, out)
+    result.topics = {k: v for k, v in roles.items() if v}
+    if plot:
+        result.plot_path = write_plot(result, out / "replay.png", ctl)
+    return result
+
+
+def _run(
+    reader: Any, ctl: BridgeController, roles: dict[str, str], topics: dict[str, str], out: Path
+) -> ReplayResult:
+    by_topic = {v: k for k, v in roles.items() if v}
+    to_persons = (
+        PERSON_CONVERTERS[PERSON_TYPES[topics[roles["persons"]]]] if roles["persons"] else None
+    )
+    connections = [c for c in reader.connections if c.topic in by_topic]
+    result = ReplayResult(out / "commands.csv", None)
+    scans: list[np.ndarray] = []
+    t0: float | None = None
+    last_odom = (math.nan, math.nan)
+    a = ctl.adapter
+    for conn, stamp, raw in reader.messages(connections=connections):
+        now = stamp * 1e-9
+        t0 = now if t0 is None else t0
+        msg = reader.deserialize(raw, conn.msgtype)
+        role = by_topic[conn.topic]
+        if role == "odom":
+            odom = odometry_from_msg(msg)
+            last_odom = (odom.v, odom.w)
+            ctl.on_odometry(odom, now)
+        elif role == "persons" and to_persons is not None:
+            ctl.on_persons(to_persons(msg), now)
+        elif role == "scan":
+            ctl.on_scan(scan_from_msg(msg), now)
+            cmd = ctl.tick(now)
+            target = cmd.target or (math.nan, math.nan)
+            r = a.robot
+            result.rows.append(
+                {
+                    "t": now - t0,
+                    "x": r.x,
+                    "y": r.y,
+                    "yaw": r.theta,
+                    "v_odom": last_odom[0],
+                    "w_odom": last_odom[1],
+                    "target_x": target[0],
+                    "target_y": target[1],
+                    "goal_distance": math.hypot(target[0] - r.x, target[1] - r.y),
+                    "min_range": float(a.scan.min()),
+                    "persons": len(a.crowd),
+                    "vx": cmd.vx,
+                    "vy": cmd.vy,
+                    "w": cmd.w,
+                    "reason": cmd.reason,
+                }
+            )
+            scans.append(a.scan.copy() if a.has_scan else np.full(a.lidar.num_beams, np.nan))
+    if not result.rows:
+        raise ValueError(f"the bag has no messages on the scan topic {roles['scan']}")
+    with result.csv_path.open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=COLUMNS)
+        writer.writeheader()
+        for row in result.rows:
+            writer.writerow(
+                {k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()}
+            )
+    result.scans = np.array(scans)
+    return result
+
+
+def write_plot(result: ReplayResult, path: Path, ctl: BridgeController) -> Path:
+    """The merged scan, the goal and the commands over time, and the path, as a PNG."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as exc:
+        raise ImportError("the replay plot needs matplotlib: pip install 'lim2n[hw]'") from exc
+    rows = result.rows
+    t = np.array([r["t"] for r in rows])
+    col = {k: np.array([r[k] for r in rows], dtype=float) for k in COLUMNS if k not in ("reason",)}
+    stopped = np.array([bool(r["reason"]) for r in rows])
+    scans = result.scans if result.scans is not None else np.zeros((len(rows), 1))
+    lidar = ctl.adapter.lidar
+    fig = plt.figure(figsize=(12, 8), constrained_layout=True)
+    grid = fig.add_gridspec(3, 2, width_ratios=[2.2, 1])
+    ax_scan = fig.add_subplot(grid[0, 0])
+    ax_goal = fig.add_subplot(grid[1, 0], sharex=ax_scan)
+    ax_cmd = fig.add_subplot(grid[2, 0], sharex=ax_scan)
+    ax_xy = fig.add_subplot(grid[:, 1])
+    deg = np.degrees(lidar.angles)
+    extent = (float(t[0]), float(t[-1]) if len(t) > 1 else float(t[0]) + 1.0, deg[0], deg[-1])
+    im = ax_scan.imshow(
+        scans.T,
+        aspect="auto",
+        origin="lower",
+        extent=extent,
+        cmap="viridis_r",
+        vmin=0.0,
+        vmax=lidar.config.range_max,
+    )
+    fig.colorbar(im, ax=ax_scan, label="merged range (m)")
+    ax_scan.set_ylabel("beam angle (deg, 0 ahead)")
+    ax_scan.set_title("merged scan seen by the policy")
+    ax_goal.plot(t, col["goal_distance"], label="distance to g^t (m)")
+    bearing = np.degrees(
+        np.remainder(
+            np.arctan2(col["target_y"] - col["y"], col["target_x"] - col["x"]) - col["yaw"] + np.pi,
+            2 * np.pi,
+        )
+        - np.pi
+    )
+    ax_b = ax_goal.twinx()
+    ax_b.plot(t, bearing, color="tab:orange", label="bearing (deg)")
+    ax_b.set_ylabel("bearing of g^t (deg)")
+    ax_goal.set_ylabel("distance (m)")
+    ax_goal.legend(loc="upper left")
+    ax_cmd.plot(t, col["vx"], label="vx cmd (m/s)")
+    if np.any(col["vy"] != 0):
+        ax_cmd.plot(t, col["vy"], label="vy cmd (m/s)")
+    ax_cmd.plot(t, col["w"], label="w cmd (rad/s)")
+    ax_cmd.plot(t, col["v_odom"], "--", color="grey", label="v odom (m/s)")
+    if np.any(stopped):
+        ax_cmd.fill_between(
+            t,
+            0,
+            1,
+            where=stopped,
+            color="red",
+            alpha=0.15,
+            step="mid",
+            transform=ax_cmd.get_xaxis_transform(),
+            label="stopped",
+        )
+    ax_cmd.set_xlabel("time since bag start (s)")
+    ax_cmd.legend(loc="upper right", fontsize="small")
+    ax_xy.plot(col["x"], col["y"], label="robot (recorded)")
+    ax_xy.plot(col["target_x"], col["target_y"], "x", color="tab:green", label="g^t")
+    for seg in ctl.adapter.told_segments:
+        ax_xy.plot(seg[[0, 2]], seg[[1, 3]], color="tab:red", lw=1)
+    ax_xy.set_aspect("equal", adjustable="datalim")
+    ax_xy.set_xlabel("x (m, map)")
+    ax_xy.set_ylabel("y (m, map)")
+    ax_xy.legend(loc="best", fontsize="small")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def main(args: Any) -> int:
+    """The ``lim2n replay`` command (argparse namespace from :mod:`lim2n.cli`)."""
+    plan = mission_arg(args.mission, args.goal)
+    if args.rate_hz is not None and args.rate_hz <= 0:
+        raise ValueError("--rate-hz must be > 0")
+    config = ControllerConfig(
+        scan_timeout=args.scan_timeout,
+        odom_timeout=args.odom_timeout,
+        **({"rate_hz": args.rate_hz} if args.rate_hz else {}),
+    )
+    try:
+        result = replay(
+            args.bag,
+            args.model,
+            args.out,
+            mission=plan,
+            scan_topic=args.scan_topic,
+            odom_topic=args.odom_topic,
+            persons_topic=args.persons_topic,
+            persons_frame=args.persons_frame,
+            map_to_odom=tuple(args.map_to_odom),
+            laser_yaw=args.laser_yaw,
+            config=config,
+            plot=not args.no_plot,
+        )
+    except BridgeError as exc:
+        raise ValueError(str(exc)) from exc
+    reasons: dict[str, int] = {}
+    for r in result.rows:
+        if r["reason"]:
+            reasons[r["reason"]] = reasons.get(r["reason"], 0) + 1
+    summary = {
+        "ticks": len(result.rows),
+        "driving": result.driving,
+        "stopped": reasons,
+        "topics": result.topics,
+        "csv": str(result.csv_path),
+        "plot": str(result.plot_path) if result.plot_path else None,
+    }
+    print(json.dumps(summary))
+    return 0

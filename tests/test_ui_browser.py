@@ -1,0 +1,165 @@
+"""End to end in a real browser: Debian's chromium driven by Playwright against ``lim2n ui``.
+
+The test starts the server on 127.0.0.1, draws a closed stroke and a route with mouse
+events, clicks a goal, types an instruction, runs an episode and reads the outcome panel.
+Screenshots go to ``$LIM2N_ARTIFACTS`` (default ``out/artifacts``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import shutil
+import socket
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+pytest.importorskip("fastapi", reason="the UI needs the 'ui' extra: pip install 'lim2n[ui]'")
+pytest.importorskip("uvicorn", reason="the UI needs the 'ui' extra: pip install 'lim2n[ui]'")
+sync_api = pytest.importorskip(
+    "playwright.sync_api", reason="the browser test needs playwright: pip install 'lim2n[e2e]'"
+)
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+if not os.path.exists(CHROMIUM):
+    pytest.skip(
+        "the browser test needs Debian's chromium: apt-get install -y chromium",
+        allow_module_level=True,
+    )
+
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+ARTIFACTS = Path(os.environ.get("LIM2N_ARTIFACTS", Path(__file__).parents[1] / "out" / "artifacts"))
+
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[str]:
+    import uvicorn
+
+    from lim2n.sketch.app import build
+    from lim2n.sketch.session import UIConfig
+
+    # The real language layer when it is installed; the page must work with what ships.
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.bind(("127.0.0.1", 0))
+    port = sock.getsockname()[1]
+    srv = uvicorn.Server(uvicorn.Config(build(UIConfig()), log_level="warning", lifespan="off"))
+    thread = threading.Thread(target=srv.run, kwargs={"sockets": [sock]}, daemon=True)
+    thread.start()
+    ready = threading.Event()
+    for _ in range(200):
+        if srv.started:
+            ready.set()
+            break
+        ready.wait(0.05)
+    assert srv.started, "the UI server did not start"
+    yield f"http://127.0.0.1:{port}"
+    srv.should_exit = True
+    thread.join(timeout=10)
+    sock.close()
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def to_client(page: Any, x: float, y: float) -> tuple[float, float]:
+    """Map metres to page pixels over the canvas."""
+    box = page.locator("#canvas").bounding_box()
+    scale, height, cw = page.evaluate("() => [S.scale, S.map.height, S.map.width]")
+    k = box["width"] / (cw * scale)
+    return box["x"] + x * scale * k, box["y"] + (height - y) * scale * k
+
+
+def drag(page: Any, points: list[tuple[float, float]]) -> None:
+    """A pen stroke through ``points`` (metres) with real mouse events."""
+    page.mouse.move(*to_client(page, *points[0]))
+    page.mouse.down()
+    for a, b in itertools.pairwise(points):
+        n = max(2, int(math.dist(a, b) / 0.05))
+        for k in range(1, n + 1):
+            t = k / n
+            page.mouse.move(*to_client(page, a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])))
+    page.mouse.up()
+
+
+def test_draw_click_type_run_and_read_the_outcome(server: str, browser: Any) -> None:
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    page = browser.new_page(viewport={"width": 1280, "height": 860})
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(server + "/")
+    page.wait_for_selector("body[data-ready='1']")
+    assert page.locator("#scenario").input_value() == "static/1"
+
+    # A closed loop around a spot the laser cannot see (drawn with a small overshoot).
+    loop = [
+        (5.5 + 0.45 * math.cos(a), 4.0 + 0.4 * math.sin(a))
+        for a in [k * math.tau / 24 for k in range(27)]
+    ]
+    drag(page, loop)
+    page.wait_for_selector("#items li[data-kind='potential_obstacle']")
+    # A route along the bottom of the room, then up past the box.
+    drag(page, [(4.6, 2.6), (8.3, 2.4), (8.4, 4.8)])
+    page.wait_for_selector("#items li[data-kind='route']")
+    # The goal, with the Goal tool.
+    page.click("#tool-goal")
+    page.mouse.click(*to_client(page, 9.0, 6.4))
+    page.wait_for_selector("#items li[data-kind='goal']")
+    assert page.locator("#message").text_content() == ""
+
+    # An instruction; "Show plan" draws what the text said in its own colour.
+    page.fill("#instruction", "Go to the fridge and don't step on the carpet.")
+    page.click("#parse")
+    page.wait_for_selector("#items li[data-source='text'][data-kind='potential_obstacle']")
+    page.screenshot(path=str(ARTIFACTS / "ui_plan.png"))
+
+    page.select_option("#speed", "0")
+    page.click("#run")
+    page.wait_for_selector("body[data-outcome]", timeout=120_000)
+    assert page.locator("#outcome").is_visible()
+    verdict = page.locator("#o-verdict").text_content() or ""
+    assert "Success" in verdict, verdict
+    assert page.locator("#o-alpha").text_content() == "no"
+    assert page.locator("#o-gamma").text_content() == "no"
+    assert page.locator("#o-time").text_content().endswith(" s")  # type: ignore[union-attr]
+    path = float(page.locator("#o-path").text_content().split()[0])  # type: ignore[union-attr]
+    assert path > 5.0, "the robot drove the traced route"
+    assert page.evaluate("() => S.run.trail.length") > 10
+    page.screenshot(path=str(ARTIFACTS / "ui.png"), full_page=True)
+
+    # A question from the parser is shown instead of running.
+    page.click("#clear")
+    page.fill("#instruction", "go somewhere")
+    page.click("#run")
+    page.wait_for_selector("#clarify", state="visible")
+    assert "Where" in (page.locator("#clarify").text_content() or "")
+    assert not errors, errors
+    page.close()
+
+
+def test_bad_stroke_is_reported_in_the_page(server: str, browser: Any) -> None:
+    page = browser.new_page(viewport={"width": 1280, "height": 860})
+    page.goto(server + "/")
+    page.wait_for_selector("body[data-ready='1']")
+    # A stroke that is too short to mean anything, posted as the page would.
+    page.evaluate("() => { S.strokes.push([[2, 2], [2.01, 2]]); refreshSketch(); }")
+    page.wait_for_selector("#message.error")
+    assert "stroke 0" in (page.locator("#message").text_content() or "")
+    page.close()
