@@ -1,34 +1,87 @@
-"""Evaluate a policy on lim2n/Nav-v0: ``python evaluate.py --policy gap --episodes 20``.
+"""The paper's benchmark: ``python evaluate.py --out results [--quick]``.
 
-``--policy`` is ``gap`` (reactive baseline), ``random`` or an SB3 model ``.zip`` from
-``train.py``. Prints the rates and, with ``--out DIR``, writes ``DIR/results.json``.
+Runs the six tests (plus following and guiding) in the Static and Pedestrian scenarios for
+the methods ``lim2n``, ``rl_without_ci`` and ``planner_with_ci``, and writes
+``OUT/summary.json``, ``OUT/results.md`` and the figures. ``--policy`` instead evaluates one
+policy (``gap``, ``random`` or a model ``.zip``) on random ``lim2n/Nav-v0`` episodes.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
-from lim2n.evaluation import evaluate
 
-
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--policy", default="gap", help="gap, random, or path/to/model.zip")
-    parser.add_argument("--config", default=None, help="env config YAML (default: built-in)")
-    parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--seed", type=int, default=1000, help="first episode seed")
-    parser.add_argument("--out", default=None, help="folder for results.json")
+    parser.add_argument("--out", default="out/benchmark", help="output folder")
+    parser.add_argument(
+        "--config", default=None, help="eval config (default configs/eval/default.yaml)"
+    )
+    parser.add_argument("--quick", action="store_true", help="smoke run: configs/eval/quick.yaml")
+    parser.add_argument("--method", nargs="+", help="methods to run")
+    parser.add_argument("--scenario", nargs="+", help="scenarios to run")
+    parser.add_argument("--tests", nargs="+", help="test ids (1..6, follow, guide)")
+    parser.add_argument("--episodes", type=int, help="episodes per test")
+    parser.add_argument("--seed", type=int, help="first seed")
+    parser.add_argument("--model", help="SAC model .zip for lim2n and rl_without_ci")
+    parser.add_argument("--told", choices=["parsed", "expected"], help="what the robot is told")
+    parser.add_argument("--workers", type=int, help="parallel processes")
+    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--policy", help="instead: evaluate one policy on random Nav-v0 episodes")
     args = parser.parse_args()
-    result = evaluate(args.policy, args.config, args.episodes, args.seed)
-    summary = {k: v for k, v in result.items() if k != "runs"}
-    print(json.dumps(summary, indent=2))
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "results.json").write_text(json.dumps(result, indent=2) + "\n")
+    if args.policy:
+        from lim2n.evaluation import evaluate
+
+        result = evaluate(
+            args.policy, None, args.episodes or 20, 1000 if args.seed is None else args.seed
+        )
+        print(json.dumps({k: v for k, v in result.items() if k != "runs"}, indent=2))
+        return 0
+    from lim2n.benchmarking import EvalConfig, run_benchmark, write_report
+    from lim2n.config import ConfigError
+
+    root = Path(__file__).parent
+    path = args.config or root / "configs" / "eval" / (
+        "quick.yaml" if args.quick else "default.yaml"
+    )
+    extra = None
+    if args.tests:
+        six = [t for t in args.tests if t.isdigit()]
+        extra = [t for t in args.tests if not t.isdigit()]
+    try:
+        cfg = EvalConfig.load(
+            path,
+            {
+                "methods": args.method,
+                "scenarios": args.scenario,
+                "tests": six if args.tests else None,
+                "extra_tests": extra,
+                "episodes": args.episodes,
+                "seed": args.seed,
+                "model": args.model,
+                "told": args.told,
+                "workers": args.workers,
+            },
+        )
+        results = run_benchmark(cfg, progress=not args.no_progress)
+    except (ConfigError, ValueError, ImportError) as exc:
+        print(f"evaluate.py: error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    summary = write_report(cfg, results, out)
+    for scenario, methods in summary.items():
+        for method, s in methods.items():
+            print(
+                f"{scenario:10s} {method:16s} success {s['success_rate']:.0%}"
+                f"  alpha {s['alpha']:.0%}  beta {s['beta']:.0%}  gamma {s['gamma']:.0%}"
+                f"  collision {s['collision']:.0%}"
+            )
+    print(f"wrote {out / 'summary.json'}, {out / 'results.md'} and figures")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -1,0 +1,67 @@
+"""Learning curves of a training run: ``python benchmarks/plot_training.py RUN_DIR --out PNG``.
+
+Plots the held-out evaluation (``RUN_DIR/eval.csv``: success, collision and the three
+failure rates) and the training episodes' success rate and return from TensorBoard.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+
+def scalars(run: Path, tag: str) -> tuple[list[int], list[float]]:
+    """Steps and values of one TensorBoard scalar across the run's event files."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    steps: list[int] = []
+    values: list[float] = []
+    for events in sorted((run / "tb").glob("*")):
+        acc = EventAccumulator(str(events))
+        acc.Reload()
+        if tag in acc.Tags()["scalars"]:
+            for e in acc.Scalars(tag):
+                steps.append(e.step)
+                values.append(e.value)
+    return steps, values
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("run", type=Path)
+    parser.add_argument("--out", type=Path, default=Path("docs/images/training.png"))
+    args = parser.parse_args()
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.6))
+    with (args.run / "eval.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    t = [int(r["timesteps"]) for r in rows]
+    for key in ("success_rate", "collision", "alpha", "beta", "gamma", "timeout"):
+        ax1.plot(t, [100 * float(r[key]) for r in rows], label=key, marker=".")
+    ax1.set_title("held-out evaluation (20 episodes each)")
+    ax1.set_xlabel("env steps")
+    ax1.set_ylabel("%")
+    ax1.set_ylim(-2, 102)
+    ax1.legend(fontsize=7, ncol=3)
+    s, v = scalars(args.run, "episode/success")
+    ax2.plot(s, [100 * x for x in v], label="success (last 100 episodes)")
+    s, v = scalars(args.run, "episode/collision")
+    ax2.plot(s, [100 * x for x in v], label="collision (last 100 episodes)")
+    ax2.set_title("training episodes")
+    ax2.set_xlabel("env steps")
+    ax2.set_ylabel("%")
+    ax2.set_ylim(-2, 102)
+    ax2.legend(fontsize=7)
+    fig.tight_layout()
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.out, dpi=110)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

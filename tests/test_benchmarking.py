@@ -1,0 +1,87 @@
+"""evaluate.py's benchmark: the summary.json contract, determinism, and --quick end to end."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from lim2n.benchmarking import EvalConfig, run_benchmark, summarise_runs, told_options, write_report
+from lim2n.envs.benchmark import Scenario
+
+ROOT = Path(__file__).parent.parent
+RATES = ("success_rate", "alpha", "beta", "gamma", "collision", "timeout")
+
+
+def planner_config(**kw: object) -> EvalConfig:
+    base = {
+        "scenarios": ("static",),
+        "methods": ("planner_with_ci",),
+        "tests": ("1", "2"),
+        "extra_tests": (),
+        "episodes": 2,
+        "told": "expected",
+        "workers": 1,
+    }
+    base.update(kw)
+    return EvalConfig(**base)  # type: ignore[arg-type]
+
+
+def test_summary_follows_the_design_contract(tmp_path: Path) -> None:
+    cfg = planner_config()
+    results = run_benchmark(cfg, progress=False)
+    summary = write_report(cfg, results, tmp_path)
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk == json.loads(json.dumps(summary))
+    block = on_disk["static"]["planner_with_ci"]
+    for key in RATES:
+        assert 0.0 <= block[key] <= 1.0
+        for t in ("1", "2"):
+            assert 0.0 <= block["per_test"][t][key] <= 1.0
+    assert block["episodes"] == 4 and block["per_test"]["1"]["episodes"] == 2
+    assert (tmp_path / "results.md").read_text().startswith("# Benchmark results")
+    for name in ("success_static.png", "trajectories_static_1.png", "trajectories_static_2.png"):
+        assert (tmp_path / name).stat().st_size > 1000
+
+
+def test_same_seeds_same_summary() -> None:
+    cfg = planner_config(scenarios=("pedestrian",), tests=("1",))
+    a = summarise_runs(run_benchmark(cfg, progress=False), cfg.tests)
+    b = summarise_runs(run_benchmark(cfg, progress=False), cfg.tests)
+    assert a == b
+
+
+def test_rl_without_ci_is_told_only_the_target() -> None:
+    test = Scenario.load("static").test(5)
+    full = told_options("lim2n", test, "apartment", "expected", "rules")
+    bare = told_options("rl_without_ci", test, "apartment", "expected", "rules")
+    assert len(full["constraints"]) == 2 and len(full["mission"].via) == 1
+    assert bare["constraints"] == [] and bare["mission"].via == ()
+    assert bare["mission"].goal == full["mission"].goal
+
+
+def test_bad_config_and_missing_model_are_clear() -> None:
+    with pytest.raises(ValueError, match="unknown method 'human'"):
+        EvalConfig(methods=("human",))
+    from lim2n.config import ConfigError
+
+    with pytest.raises(ConfigError, match="no such file"):
+        run_benchmark(EvalConfig(model="nowhere.zip", episodes=1), progress=False)
+
+
+@pytest.mark.skipif(
+    not (ROOT / "models" / "sac_lim2n.zip").is_file(), reason="no shipped model in models/"
+)
+def test_quick_benchmark_end_to_end(tmp_path: Path) -> None:
+    out = tmp_path / "quick"
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "evaluate.py"), "--quick", "--out", str(out), "--no-progress"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) == {"static", "pedestrian"}
+    assert set(summary["static"]) == {"lim2n", "rl_without_ci", "planner_with_ci"}
