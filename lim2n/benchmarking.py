@@ -107,11 +107,11 @@ def parsed_plan(
         from lim2n.sketch import interpret_sketch
 
         for item in interpret_sketch(strokes, clicks, static_map):
-            if item.kind in ("potential_obstacle", "safety_zone"):
+            if item.constraint is not None:
                 constraints.append(item.constraint)
             elif item.kind == "route":
                 via += [{"name": "", "xy": list(p)} for p in item.waypoints]
-            elif item.kind == "goal":
+            elif item.kind == "goal" and item.xy is not None:
                 goal = {"name": None, "xy": list(item.xy)}
     plan = {**plan, "via": via, "goal": goal, "constraints": []}
     return mission_from(plan, f"test {test.id} plan"), constraints

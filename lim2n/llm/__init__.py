@@ -1,4 +1,94 @@
-"""Language layer (issue 5): semantic map, function library, validated JSON plans, backends.
+"""Language layer: instructions (text or voice) to validated plans over a semantic map.
 
-Not built yet: this package holds no code until the language-module issue lands.
+``parse_instruction(text, map, backend)`` returns the plan JSON of DESIGN.md (the shape
+``lim2n parse`` prints); ``transcribe(wav_path, map)`` turns a recording into text. The
+offline ``rules`` backend needs nothing beyond the base install; the ``openai`` backend
+needs the ``llm`` extra and voice the ``asr`` extra, both imported only when used.
 """
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from lim2n.llm.functions import FunctionError, FunctionLibrary
+from lim2n.llm.interpreter import ConstraintSpec, PlanSpec, interpret
+from lim2n.llm.semantic_map import SemanticMap
+
+if TYPE_CHECKING:
+    from lim2n.envs.world import StaticMap
+
+BACKENDS = ("rules", "openai")
+
+_LIBRARIES: dict[int, tuple[SemanticMap, FunctionLibrary]] = {}
+
+
+def function_library(smap: SemanticMap) -> FunctionLibrary:
+    """The (cached) function library of a semantic map, so free-side points are computed once."""
+    key = id(smap)
+    cached = _LIBRARIES.get(key)
+    if cached is None or cached[0] is not smap:
+        if len(_LIBRARIES) > 32:
+            _LIBRARIES.clear()
+        cached = (smap, FunctionLibrary(smap))
+        _LIBRARIES[key] = cached
+    return cached[1]
+
+
+def parse_instruction(
+    text: str,
+    map: StaticMap | SemanticMap | str | Path = "apartment",
+    backend: str = "rules",
+    **backend_options: Any,
+) -> dict[str, Any]:
+    """The DESIGN.md plan for an instruction; ``clarify`` is set when it needs an answer.
+
+    ``map`` is a built-in map name, a map YAML path or a loaded map; ``backend`` is
+    ``"rules"`` (offline, the default) or ``"openai"`` (any OpenAI-compatible server; see
+    :class:`lim2n.llm.openai_backend.OpenAIConfig` for ``backend_options``).
+    """
+    if not isinstance(text, str):
+        raise TypeError(f"instruction must be a string, got {type(text).__name__}")
+    if not text.strip():
+        raise ValueError("empty instruction: say where to go, whom to follow or guide")
+    smap = SemanticMap.load(map)
+    lib = function_library(smap)
+    spec: PlanSpec
+    if backend == "rules":
+        if backend_options:
+            raise ValueError(
+                f"the rules backend takes no options, got {', '.join(sorted(backend_options))}"
+            )
+        from lim2n.llm.rules import RulesBackend
+
+        spec = RulesBackend(smap).parse(text)
+    elif backend == "openai":
+        from lim2n.llm.openai_backend import OpenAIBackend
+
+        spec = OpenAIBackend(smap, **backend_options).parse(text)
+    else:
+        raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    return interpret(spec, lib)
+
+
+def transcribe(
+    wav_path: str | Path, map: StaticMap | SemanticMap | str | Path = "apartment", **options: Any
+) -> str:
+    """Speech to text for a WAV file (offline pocketsphinx, grammar from the map's names)."""
+    from lim2n.llm.asr import transcribe as _transcribe
+
+    return _transcribe(wav_path, SemanticMap.load(map), **options)
+
+
+__all__ = [
+    "BACKENDS",
+    "ConstraintSpec",
+    "FunctionError",
+    "FunctionLibrary",
+    "PlanSpec",
+    "SemanticMap",
+    "function_library",
+    "interpret",
+    "parse_instruction",
+    "transcribe",
+]

@@ -1,0 +1,277 @@
+"""The ``openai`` backend: any OpenAI-compatible chat server, answering in the plan schema.
+
+Works with OpenAI, vLLM, Ollama and llama.cpp's server through the official ``openai``
+SDK. The prompt holds the text semantic map and the function library; the answer must
+follow the per-map JSON schema (:mod:`lim2n.llm.schema`), sent in the dialect the server
+understands (``schema_dialect``):
+
+* ``openai`` — ``response_format: {type: json_schema, json_schema: {...}}`` (OpenAI, vLLM);
+* ``llama.cpp`` — ``response_format: {type: json_object, schema: ...}`` (llama.cpp's server
+  and llama-cpp-python answer the OpenAI form with HTTP 500);
+* ``ollama`` — the schema in ``format``;
+* ``none`` — no server-side constraint, only our validation.
+
+Whatever comes back is parsed and validated here; an invalid answer gets one repair round
+with the validation error, then a clear :class:`LLMError` (or a clarification when the
+model insisted on an object that is not on the map). Never a wrong plan.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Literal
+
+from lim2n.llm.interpreter import MAX_MARGIN, PlanSpec, places
+from lim2n.llm.semantic_map import SemanticMap
+
+Dialect = Literal["openai", "llama.cpp", "ollama", "none"]
+DIALECTS: tuple[str, ...] = ("openai", "llama.cpp", "ollama", "none")
+
+
+class LLMError(RuntimeError):
+    """The LLM server could not be reached or gave no valid plan; the message says why."""
+
+
+@dataclass
+class OpenAIConfig:
+    """Where the LLM is and how to talk to it; unset fields come from the environment.
+
+    Environment: ``LIM2N_LLM_BASE_URL`` (or ``OPENAI_BASE_URL``), ``LIM2N_LLM_MODEL``,
+    ``LIM2N_LLM_API_KEY`` (or ``OPENAI_API_KEY``), ``LIM2N_LLM_SCHEMA_DIALECT``,
+    ``LIM2N_LLM_CACHE`` (a folder).
+    """
+
+    base_url: str | None = None
+    """e.g. http://127.0.0.1:8080/v1; None: the SDK's default (api.openai.com)."""
+    model: str = ""
+    """Model name; default ``gpt-4o-mini``."""
+    api_key: str | None = None
+    """Local servers ignore it; a placeholder is sent when none is set."""
+    schema_dialect: Dialect | None = None
+    """How the server takes the JSON schema (see the module docstring); default openai."""
+    timeout: float = 30.0
+    """Seconds per request."""
+    max_tokens: int = 600
+    """Upper bound on the answer's length (a plan is ~200 tokens)."""
+    cache_dir: str | None = None
+    """Folder for replayable answers keyed by (prompt, schema, model); None: no cache."""
+    strict: bool = True
+    """OpenAI dialect: ask for strict schema adherence."""
+    extra: dict[str, Any] = field(default_factory=dict)
+    """Extra request fields for a particular server (``extra_body``)."""
+
+    def __post_init__(self) -> None:
+        env = os.environ.get
+        self.base_url = self.base_url or env("LIM2N_LLM_BASE_URL") or env("OPENAI_BASE_URL")
+        self.model = self.model or env("LIM2N_LLM_MODEL") or "gpt-4o-mini"
+        self.api_key = (
+            self.api_key or env("LIM2N_LLM_API_KEY") or env("OPENAI_API_KEY") or "not-needed"
+        )
+        dialect = self.schema_dialect or env("LIM2N_LLM_SCHEMA_DIALECT") or "openai"
+        if dialect not in DIALECTS:
+            raise ValueError(
+                f"schema_dialect must be one of {', '.join(DIALECTS)}, got {dialect!r}"
+            )
+        self.schema_dialect = dialect  # type: ignore[assignment]
+        self.cache_dir = self.cache_dir or env("LIM2N_LLM_CACHE") or None
+        if not self.timeout > 0:
+            raise ValueError(f"timeout must be > 0 s, got {self.timeout}")
+
+
+FUNCTIONS = """\
+You do not compute coordinates. You name map objects; these library functions, run for
+you, turn the names into geometry:
+- goal_point(object): a free spot in front of the object: the end goal.
+- via_point(object): a free spot beside the object the robot must pass, in order.
+- potential_obstacle(object, margin): the footprint of something the laser cannot see
+  (a carpet): the robot must not touch it; margin is extra metres (usually 0).
+- expand_location(object, r): the footprint grown by r metres: a safety zone to stay out of.
+"""
+
+RULES = f"""\
+Answer with one JSON object that follows the given schema, nothing else.
+- task: "goto" (go somewhere), "follow" (follow a person), "guide" (lead a person to a place).
+- vip: the id of the person to follow or guide ("VIP 5", "person three" -> 5, 3; a name in
+  the people list -> its id); null for goto.
+- goal: the destination object (null for follow); via: objects to pass first, in order.
+- constraints: objects to avoid. kind "potential_obstacle" for objects the laser cannot
+  see, otherwise "safety_zone"; margin in metres as said (cm -> m; "half a metre" -> 0.5),
+  or 0.3 if no distance is given (0 for a potential obstacle). Largest margin: {MAX_MARGIN:g}.
+- Never guess. If the user names something not on the map, a reference fits several
+  objects, guide has no destination or follow/guide has no person, set clarify to a short
+  question naming the candidates (and leave the rest empty); otherwise clarify is null.
+"""
+
+
+class OpenAIBackend:
+    """Parse instructions with an OpenAI-compatible chat model for one semantic map."""
+
+    def __init__(self, smap: SemanticMap, **options: Any) -> None:
+        known = {f.name for f in fields(OpenAIConfig)}
+        bad = sorted(set(options) - known)
+        if bad:
+            raise ValueError(
+                f"unknown openai backend option(s) {', '.join(bad)}; expected any of "
+                f"{', '.join(sorted(known))}"
+            )
+        self.config = OpenAIConfig(**options)
+        self.smap = smap
+        try:
+            import openai
+        except ImportError as exc:
+            raise ImportError(
+                "the openai backend needs the openai SDK: pip install 'lim2n[llm]'"
+            ) from exc
+        from lim2n.llm import schema
+
+        self._openai = openai
+        self._schema_mod = schema
+        self.schema = schema.plan_json_schema(smap)
+        self.client = openai.OpenAI(
+            base_url=self.config.base_url,
+            api_key=self.config.api_key,
+            timeout=self.config.timeout,
+            max_retries=0,  # one repair round is ours to spend; no silent re-sends
+        )
+
+    def system_prompt(self) -> str:
+        """The system message: role, the semantic map, the function library, the rules."""
+        return (
+            "You turn a user's instruction for a home robot into a navigation plan.\n\n"
+            f"Semantic map (metres):\n{self.smap.to_text()}\n\n{FUNCTIONS}\n{RULES}"
+        )
+
+    def parse(self, text: str) -> PlanSpec:
+        """The plan in names for ``text``; raises LLMError when no valid plan comes back."""
+        messages: list[dict[str, str]] = [
+            {"role": "system", "content": self.system_prompt()},
+            {"role": "user", "content": text},
+        ]
+        answer = self._ask(messages)
+        spec, error, unknown = self._check(answer)
+        if spec is not None:
+            return spec
+        # One repair round: show the model its answer and what was wrong with it.
+        messages += [
+            {"role": "assistant", "content": answer},
+            {
+                "role": "user",
+                "content": f"That answer is invalid: {error}. Reply with the corrected JSON "
+                "object only, following the schema.",
+            },
+        ]
+        answer = self._ask(messages)
+        spec, error2, unknown2 = self._check(answer)
+        if spec is not None:
+            return spec
+        if unknown2 or unknown:
+            name = (unknown2 or unknown)[0]
+            return PlanSpec(
+                clarify=f"There is no {name!r} on the map. Which of these do you mean: "
+                f"{places(self.smap)}?"
+            )
+        raise LLMError(
+            f"the model {self.config.model!r} gave no valid plan after one repair round: {error2}"
+        )
+
+    # -- internals ---------------------------------------------------------------------
+    def _check(self, answer: str) -> tuple[PlanSpec | None, str, list[str]]:
+        """(spec, error, unknown object names) for one raw answer."""
+        try:
+            data = json.loads(answer)
+        except json.JSONDecodeError as exc:
+            return None, f"not valid JSON ({exc.msg} at character {exc.pos})", []
+        if not isinstance(data, dict):
+            return None, "expected a JSON object", []
+        try:
+            plan = self._schema_mod.validate_answer(self.smap, data)
+        except self._schema_mod.ValidationError as exc:
+            first = exc.errors()[0]
+            where = ".".join(str(p) for p in first["loc"]) or "answer"
+            return None, f"{where}: {first['msg']}", self._unknown_names(data)
+        return self._schema_mod.to_spec(plan), "", []
+
+    def _unknown_names(self, data: dict[str, Any]) -> list[str]:
+        """Object names in an answer that are not on the map (a hallucination)."""
+        names = set(self.smap.object_names)
+        said: list[Any] = [data.get("goal")]
+        via = data.get("via")
+        if isinstance(via, list):
+            said += via
+        cons = data.get("constraints")
+        if isinstance(cons, list):
+            said += [c.get("object") for c in cons if isinstance(c, dict)]
+        return [s for s in said if isinstance(s, str) and s and s not in names]
+
+    def _request(self, messages: list[dict[str, str]]) -> dict[str, Any]:
+        cfg = self.config
+        req: dict[str, Any] = {
+            "model": cfg.model,
+            "messages": messages,
+            "temperature": 0,
+            "max_tokens": cfg.max_tokens,
+        }
+        extra: dict[str, Any] = dict(cfg.extra)
+        if cfg.schema_dialect == "openai":
+            req["response_format"] = {
+                "type": "json_schema",
+                "json_schema": {"name": "lim2n_plan", "schema": self.schema, "strict": cfg.strict},
+            }
+        elif cfg.schema_dialect == "llama.cpp":
+            # Not the SDK's typed form, so it goes in the body as is.
+            extra["response_format"] = {"type": "json_object", "schema": self.schema}
+        elif cfg.schema_dialect == "ollama":
+            extra["format"] = self.schema
+        if extra:
+            req["extra_body"] = extra
+        return req
+
+    def _ask(self, messages: list[dict[str, str]]) -> str:
+        req = self._request(messages)
+        cache = self._cache_path(req)
+        if cache is not None and cache.is_file():
+            return cache.read_text(encoding="utf-8")
+        openai = self._openai
+        where = self.config.base_url or "api.openai.com"
+        try:
+            resp = self.client.chat.completions.create(**req)
+        except openai.APITimeoutError as exc:
+            raise LLMError(
+                f"the LLM server at {where} did not answer within {self.config.timeout:g} s"
+            ) from exc
+        except openai.APIConnectionError as exc:
+            raise LLMError(f"cannot reach the LLM server at {where}: {exc}") from exc
+        except openai.APIStatusError as exc:
+            hint = ""
+            if exc.status_code == 500 and self.config.schema_dialect == "openai":
+                hint = " (llama.cpp servers want schema_dialect='llama.cpp')"
+            raise LLMError(
+                f"the LLM server at {where} answered HTTP {exc.status_code}{hint}: "
+                f"{_short(str(exc))}"
+            ) from exc
+        if not resp.choices:
+            raise LLMError(f"the LLM server at {where} returned no choices")
+        content = resp.choices[0].message.content or ""
+        if cache is not None:
+            cache.parent.mkdir(parents=True, exist_ok=True)
+            cache.write_text(content, encoding="utf-8")
+        return content
+
+    def _cache_path(self, req: dict[str, Any]) -> Path | None:
+        if not self.config.cache_dir:
+            return None
+        key = json.dumps(
+            {"messages": req["messages"], "schema": self.schema, "model": self.config.model},
+            sort_keys=True,
+        )
+        digest = hashlib.sha256(key.encode("utf-8")).hexdigest()
+        return Path(self.config.cache_dir) / f"{digest}.json"
+
+
+def _short(text: str, limit: int = 200) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."

@@ -1,0 +1,114 @@
+"""Pydantic plan models and the per-map JSON schema an LLM must answer in.
+
+The model answers in names, never coordinates: ``goal``, ``via`` and each constraint's
+``object`` are enums of the map's object names, so a server that enforces the schema
+cannot name something that is not there; margins are bounded and arrays capped (small
+models otherwise repeat items until they run out of tokens). Servers can fail open, so
+every answer is validated here again with the same models.
+"""
+
+from __future__ import annotations
+
+import copy
+from functools import lru_cache
+from typing import Any, Literal
+
+try:
+    from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
+except ImportError as exc:  # pragma: no cover - exercised only without the extra
+    raise ImportError("the LLM plan schema needs pydantic: pip install 'lim2n[llm]'") from exc
+
+from lim2n.llm.interpreter import MAX_ITEMS, MAX_MARGIN, ConstraintSpec, PlanSpec
+from lim2n.llm.semantic_map import SemanticMap
+
+MAX_CLARIFY = 300
+"""Longest clarification question, in characters."""
+
+__all__ = ["ValidationError", "plan_json_schema", "plan_model", "to_spec", "validate_answer"]
+
+
+def plan_model(smap: SemanticMap) -> type[BaseModel]:
+    """The pydantic model of an LLM answer for this map (object names as enums)."""
+    return _plan_model(tuple(smap.object_names))
+
+
+@lru_cache(maxsize=32)
+def _plan_model(names: tuple[str, ...]) -> type[BaseModel]:
+    if not names:
+        raise ValueError("the map has no objects to name in a plan")
+    # Built at run time from the map's names, so the field types are plain values here.
+    object_name: Any = Literal[names]
+    strict = ConfigDict(extra="forbid")
+    constraint_fields: dict[str, Any] = {
+        "kind": (
+            Literal["potential_obstacle", "safety_zone"],
+            Field(description="potential_obstacle for things the laser cannot see"),
+        ),
+        "object": (object_name, Field(description="the map object to keep away from")),
+        "margin": (float, Field(ge=0.0, le=MAX_MARGIN, description="metres to keep")),
+    }
+    constraint: Any = create_model("Constraint", __config__=strict, **constraint_fields)
+    plan_fields: dict[str, Any] = {
+        "task": (Literal["goto", "follow", "guide"], ...),
+        "vip": (
+            int | None,
+            Field(ge=0, le=9999, description="id of the person to follow or guide"),
+        ),
+        "goal": (object_name | None, Field(description="end goal object; null for follow")),
+        "via": (list[object_name], Field(max_length=MAX_ITEMS, description="in order")),
+        "constraints": (list[constraint], Field(max_length=MAX_ITEMS)),
+        "clarify": (
+            str | None,
+            Field(max_length=MAX_CLARIFY, description="a question when unsure, else null"),
+        ),
+    }
+    model: type[BaseModel] = create_model("Plan", __config__=strict, **plan_fields)
+    return model
+
+
+def plan_json_schema(smap: SemanticMap) -> dict[str, Any]:
+    """The JSON schema of :func:`plan_model`, self-contained and strict.
+
+    ``$ref``s are inlined and ``title``/``default`` dropped, every property is required
+    and no extra ones are allowed: the subset that OpenAI's strict mode, llama.cpp's
+    grammar converter and Ollama all accept.
+    """
+    raw = plan_model(smap).model_json_schema()
+    defs = raw.pop("$defs", {})
+
+    def clean(node: Any) -> Any:
+        if isinstance(node, dict):
+            if "$ref" in node:
+                return clean(copy.deepcopy(defs[node["$ref"].split("/")[-1]]))
+            out = {k: clean(v) for k, v in node.items() if k not in ("title", "default")}
+            if out.get("type") == "object" and "properties" in out:
+                out["required"] = list(out["properties"])
+                out["additionalProperties"] = False
+            return out
+        if isinstance(node, list):
+            return [clean(v) for v in node]
+        return node
+
+    schema: dict[str, Any] = clean(raw)
+    return schema
+
+
+def validate_answer(smap: SemanticMap, data: Any) -> BaseModel:
+    """Validate a decoded answer; raises pydantic's ValidationError."""
+    return plan_model(smap).model_validate(data)
+
+
+def to_spec(plan: BaseModel) -> PlanSpec:
+    """The interpreter's :class:`PlanSpec` for a validated answer."""
+    d = plan.model_dump()
+    return PlanSpec(
+        task=d["task"],
+        vip=d["vip"],
+        goal=d["goal"],
+        via=list(d["via"]),
+        constraints=[
+            ConstraintSpec(object=c["object"], margin=float(c["margin"]), kind=c["kind"])
+            for c in d["constraints"]
+        ],
+        clarify=d["clarify"] or None,
+    )

@@ -1,0 +1,163 @@
+"""Semantic map (names, aliases, text) and the function library (shapely geometry)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from shapely.geometry import Point
+
+from lim2n.envs.world import MapError, StaticMap, World, WorldConfig
+from lim2n.llm import parse_instruction
+from lim2n.llm.functions import FunctionError, FunctionLibrary
+from lim2n.llm.semantic_map import SemanticMap, singular, words
+
+APARTMENT = SemanticMap.load("apartment")
+LIB = FunctionLibrary(APARTMENT)
+
+TWO_TABLES = """\
+name: two_tables
+size: [8.0, 6.0]
+objects:
+  - {name: dining_table, center: [2.0, 3.0], size: [1.4, 0.9]}
+  - {name: coffee_table, center: [5.5, 3.0], size: [1.0, 0.6], aliases: [low table]}
+  - {name: rug, center: [5.5, 1.2], size: [1.6, 1.0], laser_visible: false}
+people:
+  - {name: Sam, id: 7}
+"""
+
+
+@pytest.fixture()
+def two_tables(tmp_path: Path) -> Path:
+    p = tmp_path / "two_tables.yaml"
+    p.write_text(TWO_TABLES)
+    return p
+
+
+def test_singular_and_words() -> None:
+    assert [singular(w) for w in ("shelves", "boxes", "glass", "couches", "rugs", "tables")] == [
+        "shelf", "box", "glass", "couch", "rug", "table",
+    ]  # fmt: skip
+    assert words("The TV-Stands") == ["the", "tv", "stand"]
+
+
+@pytest.mark.parametrize(
+    ("phrase", "name"),
+    [
+        ("the Fridge", "fridge"),
+        ("REFRIGERATOR", "fridge"),
+        ("the dining tables", "dining_table"),
+        ("a couch", "sofa"),
+        ("bookcases", "bookshelf"),
+        ("glass_cabinet", "glass_cabinet"),
+        ("the rugs", "carpet"),
+        ("cupboard", "glass_cabinet"),
+    ],
+)
+def test_resolve_names_aliases_plurals(phrase: str, name: str) -> None:
+    match = APARTMENT.resolve(phrase)
+    assert match is not None and match.objects == (name,)
+
+
+def test_resolve_unknown_and_ambiguous(two_tables: Path) -> None:
+    assert APARTMENT.resolve("the piano") is None
+    smap = SemanticMap.load(two_tables)
+    match = smap.resolve("the table")
+    assert match is not None and not match.exact
+    assert match.objects == ("coffee_table", "dining_table")
+    exact = smap.resolve("low table")
+    assert exact is not None and exact.objects == ("coffee_table",)
+
+
+def test_text_rendering_names_everything() -> None:
+    text = APARTMENT.to_text()
+    for o in APARTMENT.static_map.objects:
+        assert f"- {o.name}:" in text
+    assert "yaw 0.4 rad" in text  # the armchair is turned
+    assert "the laser cannot see it" in text  # the carpet
+    assert "Robin (VIP id 1)" in text and "Alex (VIP id 2)" in text
+    assert len(text.splitlines()) == 1 + len(APARTMENT.object_names) + 1
+
+
+def test_map_errors_name_file_entry_field(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("size: [5, 5]\nobjects:\n  - {name: box, center: [1, 1], size: [0.5, -1]}\n")
+    with pytest.raises(MapError, match=r"bad.yaml: objects\[0\] \(box\).size"):
+        SemanticMap.load(bad)
+    with pytest.raises(MapError, match="no such file"):
+        parse_instruction("go to the box", tmp_path / "missing.yaml")
+
+
+def test_expand_location_is_the_rotated_footprint_buffered() -> None:
+    chair = APARTMENT.object("armchair")
+    poly = LIB.expand_location("armchair", 0.0)
+    assert poly.area == pytest.approx(0.8 * 0.8)
+    # The footprint is turned by the yaw: its first edge runs at 0.4 rad.
+    (x0, y0), (x1, y1) = np.asarray(poly.exterior.coords)[:2]
+    assert math.atan2(y1 - y0, x1 - x0) == pytest.approx(chair.yaw)
+    grown = LIB.expand_location("chair", 0.5)  # an alias works too
+    assert grown.contains(poly)
+    # Buffered by r: every boundary point is r from the footprint.
+    for x, y in np.asarray(grown.exterior.coords):
+        assert poly.distance(Point(x, y)) == pytest.approx(0.5, abs=0.02)
+    with pytest.raises(FunctionError, match="r must be >= 0"):
+        LIB.expand_location("box", -1.0)
+    with pytest.raises(FunctionError, match="no object 'piano'"):
+        LIB.expand_location("piano", 0.2)
+
+
+def test_potential_obstacle_and_safety_zone() -> None:
+    carpet = LIB.potential_obstacle("rug")
+    assert carpet.name == "carpet" and carpet.margin == 0.0
+    assert carpet.polygon.equals(APARTMENT.object("carpet").shape)
+    zone = LIB.safety_zone("glass_cabinet", 0.5)
+    assert zone.region.equals_exact(LIB.expand_location("glass_cabinet", 0.5), 1e-9)
+    assert zone.to_dict()["polygon"] == [[9.47, 2.0], [9.97, 2.0], [9.97, 3.2], [9.47, 3.2]]
+
+
+@pytest.mark.parametrize("name", APARTMENT.object_names)
+def test_approach_point_is_free_reachable_and_near(name: str) -> None:
+    world = World(WorldConfig(map="apartment"))
+    xy = np.array(LIB.approach_point(name))
+    robot_radius, extra = 0.2, 0.15
+    assert world.is_free(xy, robot_radius + extra)
+    assert APARTMENT.object(name).shape.distance(Point(*xy)) <= 1.0
+    # Reachable: the disc of the robot gets from the room's middle to it.
+    assert world.connected([np.array([5.0, 3.0]), xy], robot_radius + extra, [])
+
+
+def test_approach_point_faces_the_room() -> None:
+    # The fridge stands in a corner: the goal is in front of it, not against a wall.
+    x, y = LIB.approach_point("fridge")
+    assert y < APARTMENT.object("fridge").shape.bounds[1]
+    # The bookshelf stands against the left wall: the goal is to its right.
+    x, y = LIB.approach_point("bookshelf")
+    assert x > APARTMENT.object("bookshelf").shape.bounds[2]
+
+
+def test_via_point_carries_the_name_and_radius() -> None:
+    v = LIB.via_point("shelf", radius=0.4)
+    assert v.name == "bookshelf" and v.radius == 0.4 and v.xy == LIB.approach_point("bookshelf")
+
+
+def test_no_free_spot_is_a_clear_error(tmp_path: Path) -> None:
+    tight = tmp_path / "tight.yaml"
+    tight.write_text(
+        "size: [2.0, 2.0]\nobjects:\n  - {name: crate, center: [1.0, 1.0], size: [1.6, 1.6]}\n"
+    )
+    lib = FunctionLibrary(SemanticMap(StaticMap.load(tight)))
+    with pytest.raises(FunctionError, match="no free spot"):
+        lib.approach_point("crate")
+    plan = parse_instruction("go to the crate", tight)
+    assert plan["clarify"] and "no free spot" in plan["clarify"]
+
+
+def test_ambiguous_reference_asks_naming_candidates(two_tables: Path) -> None:
+    plan = parse_instruction("Go to the table", two_tables)
+    assert plan["clarify"] == "Which table do you mean: the coffee table or the dining table?"
+    plan = parse_instruction("go to the low table and avoid the rug", two_tables)
+    assert plan["clarify"] is None and plan["goal"]["name"] == "coffee_table"
+    assert plan["constraints"][0]["kind"] == "potential_obstacle"
+    assert parse_instruction("follow Sam", two_tables)["vip"] == 7

@@ -1,0 +1,257 @@
+"""The openai backend against a local OpenAI-compatible HTTP server (real HTTP, real SDK)."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Iterator
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+pytest.importorskip("openai", reason="the openai backend needs the llm extra")
+pytest.importorskip("pydantic", reason="the plan schema needs the llm extra")
+
+from lim2n.llm import parse_instruction
+from lim2n.llm.openai_backend import LLMError, OpenAIBackend
+from lim2n.llm.schema import plan_json_schema
+from lim2n.llm.semantic_map import SemanticMap
+
+GOOD = {
+    "task": "guide",
+    "vip": 5,
+    "goal": "fridge",
+    "via": ["bookshelf"],
+    "constraints": [
+        {"kind": "potential_obstacle", "object": "carpet", "margin": 0.0},
+        {"kind": "safety_zone", "object": "glass_cabinet", "margin": 0.5},
+    ],
+    "clarify": None,
+}
+
+
+class FakeLLM:
+    """Answers each chat request with the next scripted reply; records the requests."""
+
+    def __init__(self) -> None:
+        self.replies: list[Any] = []
+        self.requests: list[dict[str, Any]] = []
+        fake = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def log_message(self, *args: Any) -> None:  # keep pytest output clean
+                pass
+
+            def do_POST(self) -> None:
+                body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
+                fake.requests.append(body)
+                reply = fake.replies.pop(0) if fake.replies else "{}"
+                if isinstance(reply, tuple) and reply[0] == "sleep":
+                    time.sleep(reply[1])
+                    reply = json.dumps(GOOD)
+                if isinstance(reply, tuple) and reply[0] == "status":
+                    self._send(reply[1], {"error": {"message": "schema form not supported"}})
+                    return
+                content = reply if isinstance(reply, str) else json.dumps(reply)
+                self._send(
+                    200,
+                    {
+                        "id": "chatcmpl-test",
+                        "object": "chat.completion",
+                        "created": 0,
+                        "model": body.get("model", "test"),
+                        "choices": [
+                            {
+                                "index": 0,
+                                "message": {"role": "assistant", "content": content},
+                                "finish_reason": "stop",
+                            }
+                        ],
+                        "usage": {"prompt_tokens": 1, "completion_tokens": 1, "total_tokens": 2},
+                    },
+                )
+
+            def _send(self, code: int, payload: dict[str, Any]) -> None:
+                data = json.dumps(payload).encode()
+                try:
+                    self.send_response(code)
+                    self.send_header("Content-Type", "application/json")
+                    self.send_header("Content-Length", str(len(data)))
+                    self.end_headers()
+                    self.wfile.write(data)
+                except (BrokenPipeError, ConnectionResetError):
+                    pass  # the client gave up (the timeout test)
+
+        self.server = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.server.daemon_threads = True
+        self.url = f"http://127.0.0.1:{self.server.server_address[1]}/v1"
+        self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
+        self.thread.start()
+
+    def close(self) -> None:
+        self.server.shutdown()
+        self.server.server_close()
+
+
+@pytest.fixture()
+def llm() -> Iterator[FakeLLM]:
+    fake = FakeLLM()
+    yield fake
+    fake.close()
+
+
+def parse(llm: FakeLLM, text: str = "guide vip 5 to the fridge", **opts: Any) -> dict[str, Any]:
+    return parse_instruction(
+        text, "apartment", backend="openai", base_url=llm.url, model="test-model", **opts
+    )
+
+
+def test_valid_plan(llm: FakeLLM) -> None:
+    llm.replies = [GOOD]
+    plan = parse(llm)
+    assert plan["clarify"] is None
+    assert (plan["task"], plan["vip"], plan["goal"]["name"]) == ("guide", 5, "fridge")
+    assert [v["name"] for v in plan["via"]] == ["bookshelf"]
+    assert [(c["kind"], c["name"], c["margin"]) for c in plan["constraints"]] == [
+        ("potential_obstacle", "carpet", 0.0),
+        ("safety_zone", "glass_cabinet", 0.5),
+    ]
+    # Coordinates come from the function library, the same as the rules backend's.
+    rules = parse_instruction("guide vip 5 to the fridge")
+    assert plan["goal"] == rules["goal"]
+    (req,) = llm.requests
+    assert req["model"] == "test-model" and req["temperature"] == 0
+    assert req["response_format"]["type"] == "json_schema"
+    assert req["response_format"]["json_schema"]["schema"] == plan_json_schema(
+        SemanticMap.load("apartment")
+    )
+    system = req["messages"][0]["content"]
+    assert "expand_location" in system and "glass_cabinet" in system and "Robin" in system
+
+
+def test_invalid_json_is_repaired_once(llm: FakeLLM) -> None:
+    llm.replies = ["{'task': goto", GOOD]
+    plan = parse(llm)
+    assert plan["goal"]["name"] == "fridge"
+    repair = llm.requests[1]["messages"]
+    assert repair[-2] == {"role": "assistant", "content": "{'task': goto"}
+    assert "not valid JSON" in repair[-1]["content"]
+
+
+def test_invalid_json_twice_is_a_clear_error(llm: FakeLLM) -> None:
+    llm.replies = ["not json", "still not json"]
+    with pytest.raises(LLMError, match="no valid plan after one repair round: not valid JSON"):
+        parse(llm)
+    assert len(llm.requests) == 2
+
+
+def test_schema_violation_is_an_error_not_a_plan(llm: FakeLLM) -> None:
+    too_far = {**GOOD, "constraints": [{"kind": "safety_zone", "object": "box", "margin": 9}]}
+    llm.replies = [too_far, {**GOOD, "task": "dance"}]
+    with pytest.raises(LLMError, match="task"):
+        parse(llm)
+    assert "margin" in llm.requests[1]["messages"][-1]["content"]
+
+
+def test_hallucinated_object_becomes_a_clarification(llm: FakeLLM) -> None:
+    llm.replies = [{**GOOD, "goal": "piano"}, {**GOOD, "goal": "piano"}]
+    plan = parse(llm, "guide vip 5 to the piano")
+    assert plan["clarify"] and "'piano'" in plan["clarify"] and "fridge" in plan["clarify"]
+    assert plan["goal"] == {"name": None, "xy": None} and plan["constraints"] == []
+
+
+def test_model_clarification_is_passed_on(llm: FakeLLM) -> None:
+    ask = {**GOAL_NONE, "clarify": "Which table do you mean?"}
+    llm.replies = [ask]
+    plan = parse(llm, "go to the table")
+    assert plan["clarify"] == "Which table do you mean?"
+
+
+GOAL_NONE = {"task": "goto", "vip": None, "goal": None, "via": [], "constraints": []}
+
+
+def test_incomplete_plan_asks_instead_of_running(llm: FakeLLM) -> None:
+    llm.replies = [{**GOAL_NONE, "task": "follow", "clarify": None}]
+    plan = parse(llm, "follow")
+    assert plan["clarify"] and "Robin" in plan["clarify"]
+
+
+def test_timeout_is_a_clear_error(llm: FakeLLM) -> None:
+    llm.replies = [("sleep", 3.0)]
+    with pytest.raises(LLMError, match=r"did not answer within 0\.5 s"):
+        parse(llm, timeout=0.5)
+
+
+def test_unreachable_server_is_a_clear_error() -> None:
+    with pytest.raises(LLMError, match="cannot reach the LLM server"):
+        parse_instruction(
+            "go to the fridge", backend="openai", base_url="http://127.0.0.1:9/v1", timeout=2
+        )
+
+
+@pytest.mark.parametrize("dialect", ["llama.cpp", "ollama", "none"])
+def test_schema_dialects(llm: FakeLLM, dialect: str) -> None:
+    llm.replies = [GOOD]
+    parse(llm, schema_dialect=dialect)
+    (req,) = llm.requests
+    schema = plan_json_schema(SemanticMap.load("apartment"))
+    if dialect == "llama.cpp":
+        assert req["response_format"] == {"type": "json_object", "schema": schema}
+    elif dialect == "ollama":
+        assert req["format"] == schema and "response_format" not in req
+    else:
+        assert "response_format" not in req and "format" not in req
+
+
+def test_http_500_names_the_llama_cpp_dialect(llm: FakeLLM) -> None:
+    llm.replies = [("status", 500)]
+    with pytest.raises(LLMError, match=r"HTTP 500 \(llama.cpp servers want"):
+        parse(llm)
+
+
+def test_cache_replays_without_the_server(llm: FakeLLM, tmp_path: Path) -> None:
+    llm.replies = [GOOD]
+    first = parse(llm, cache_dir=str(tmp_path))
+    assert len(list(tmp_path.glob("*.json"))) == 1
+    llm.close()
+    again = parse_instruction(
+        "guide vip 5 to the fridge",
+        backend="openai",
+        base_url=llm.url,
+        model="test-model",
+        cache_dir=str(tmp_path),
+    )
+    assert again == first
+
+
+def test_schema_enums_and_caps() -> None:
+    schema = plan_json_schema(SemanticMap.load("apartment"))
+    props = schema["properties"]
+    names = props["goal"]["anyOf"][0]["enum"]
+    assert "fridge" in names and "carpet" in names and len(names) == 10
+    assert props["via"]["maxItems"] == 8 and props["constraints"]["maxItems"] == 8
+    margin = props["constraints"]["items"]["properties"]["margin"]
+    assert margin["minimum"] == 0 and margin["maximum"] == 2.0
+    assert schema["additionalProperties"] is False
+    assert set(schema["required"]) == set(props)
+    assert "$ref" not in json.dumps(schema)
+
+
+def test_config_errors() -> None:
+    smap = SemanticMap.load("apartment")
+    with pytest.raises(ValueError, match="unknown openai backend option"):
+        OpenAIBackend(smap, temperature=1)
+    with pytest.raises(ValueError, match="schema_dialect"):
+        OpenAIBackend(smap, schema_dialect="xml")
+
+
+def test_config_from_environment(monkeypatch: pytest.MonkeyPatch, llm: FakeLLM) -> None:
+    monkeypatch.setenv("LIM2N_LLM_BASE_URL", llm.url)
+    monkeypatch.setenv("LIM2N_LLM_MODEL", "env-model")
+    monkeypatch.setenv("LIM2N_LLM_SCHEMA_DIALECT", "ollama")
+    llm.replies = [GOOD]
+    parse_instruction("guide vip 5 to the fridge", backend="openai")
+    assert llm.requests[0]["model"] == "env-model" and "format" in llm.requests[0]
