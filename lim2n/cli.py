@@ -1,4 +1,4 @@
-"""The ``lim2n`` command line: ``lim2n demo`` (and the parse, sketch and UI commands later)."""
+"""The ``lim2n`` command line: demo, parse, listen, sketch, ui and replay."""
 
 from __future__ import annotations
 
