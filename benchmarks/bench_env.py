@@ -13,6 +13,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 # One core, like one training worker; must be set before numpy/numba load.
 for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
@@ -88,8 +89,10 @@ def bench_scans(name: str, segments: np.ndarray, seconds: float) -> dict[str, fl
     return out
 
 
-def bench_env(seconds: float, pedestrians: int) -> dict[str, float]:
-    cfg = {"pedestrians": {"count": pedestrians}}
+def bench_env(seconds: float, pedestrians: int, constraints: bool = True) -> dict[str, float]:
+    cfg: dict[str, Any] = {"pedestrians": {"count": pedestrians}}
+    if not constraints:
+        cfg["constraints"] = {"probability": 0.0}
     env = gym.make("lim2n/Nav-v0", config=cfg)
     env.reset(seed=0)
     # Random actions drawn up front: the figure is the env's cost, not the sampler's.
@@ -111,8 +114,10 @@ def bench_env(seconds: float, pedestrians: int) -> dict[str, float]:
     still = np.array([-1.0, 0.0], np.float32)  # standing still: no resets, the pure step cost
     pure = rate(lambda: forward.step(still), seconds)
     length = state["steps"] / max(1, state["episodes"])
+    what = "random constraints" if constraints else "no constraints"
     print(
-        f"\nEnv lim2n/Nav-v0 through gym.make, {pedestrians} pedestrians (360-beam scan, Dict obs)"
+        f"\nEnv lim2n/Nav-v0 through gym.make, {pedestrians} pedestrians, {what}"
+        " (360-beam scan, Dict obs)"
     )
     print(
         f"  random actions, resets included   {steps:10.0f} steps/s  {1e6 / steps:7.1f} us/step"
@@ -133,15 +138,20 @@ def main() -> None:
     world = World(WorldConfig())
     layout = world.reset(np.random.default_rng(0))
     bench_scans("apartment map + random obstacles", layout.segments, args.seconds)
+    # The foundation's world (no people, no constraints), then the default and a crowd.
+    bare = bench_env(args.seconds, 0, constraints=False)
     envs = {n: bench_env(args.seconds, n) for n in (0, 4, 20)}
     numpy_scan_us = 1e6 / synthetic["numpy"]
     print(
         f"\nCost of one env step relative to one numpy 360-beam scan of 60 segments "
-        f"({numpy_scan_us:.0f} us; target < 0.25 without pedestrians):"
+        f"({numpy_scan_us:.0f} us; the foundation's target: < 0.25 without people or "
+        "constraints):"
     )
-    for n, e in envs.items():
+    rows = [("0 pedestrians, no constraints", bare)]
+    rows += [(f"{n} pedestrians, random constraints", e) for n, e in envs.items()]
+    for name, e in rows:
         print(
-            f"  {n:2d} pedestrians: random actions {(1e6 / e['steps']) / numpy_scan_us:.3f}, "
+            f"  {name:34s} random actions {(1e6 / e['steps']) / numpy_scan_us:.3f}, "
             f"step alone {(1e6 / e['pure']) / numpy_scan_us:.3f}"
         )
     base = 1e6 / envs[0]["pure"]
