@@ -62,3 +62,32 @@ def test_tiny_sac_run_writes_run_folder_and_resumes(tmp_path: Path) -> None:
     resumed = train(replace(cfg, total_steps=450), resume=ckpts[-1], progress_bar=False)
     assert resumed == run
     assert '"num_timesteps": 450' in (run / "meta.json").read_text()
+
+
+def test_cnn_extractor_builds_and_acts() -> None:
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3 import SAC
+
+    from lim2n.policies.extractors import ScanCNN
+
+    env = gym.make(
+        "lim2n/Nav-v0",
+        config={"observation": {"types": {"scan": {"sectors": 90}, "goal": {}, "velocity": {}}}},
+    )
+    model = SAC(
+        "MultiInputPolicy",
+        env,
+        policy_kwargs={"features_extractor_class": ScanCNN, "net_arch": [32, 32]},
+        buffer_size=100,
+        learning_starts=10,
+        batch_size=8,
+    )
+    model.learn(30)
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(np.asarray(action, dtype=np.float32))
+    flat = gym.make("lim2n/Nav-v0", config={"observation": {"flatten": True}})
+    with pytest.raises(ValueError, match="needs a Dict observation"):
+        ScanCNN(flat.observation_space)  # type: ignore[arg-type]

@@ -35,6 +35,13 @@ class SACConfig:
     learning_starts: int = 2_000
     ent_coef: str = "auto"
     net_arch: tuple[int, ...] = (256, 256)
+    extractor: str = "mlp"
+    """Features of the Dict observation: ``mlp`` (SB3's concatenation, then the MLP) or
+    ``cnn1d`` (a circular 1D CNN over the scan first; see lim2n.policies.extractors)."""
+
+    def __post_init__(self) -> None:
+        if self.extractor not in ("mlp", "cnn1d"):
+            raise ValueError(f"sac.extractor must be 'mlp' or 'cnn1d', got {self.extractor!r}")
 
 
 @dataclass(frozen=True)
@@ -79,6 +86,15 @@ class TrainConfig:
             data.update({k: v for k, v in overrides.items() if v is not None})
             cfg = from_dict(cls, data)
         return cfg
+
+
+def _policy_kwargs(s: SACConfig) -> dict[str, Any]:
+    kwargs: dict[str, Any] = {"net_arch": list(s.net_arch)}
+    if s.extractor != "mlp":
+        from lim2n.policies.extractors import EXTRACTORS
+
+        kwargs["features_extractor_class"] = EXTRACTORS[s.extractor]
+    return kwargs
 
 
 def _git_commit() -> str:
@@ -168,7 +184,7 @@ def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool
             gradient_steps=s.gradient_steps,
             learning_starts=s.learning_starts,
             ent_coef=s.ent_coef,
-            policy_kwargs={"net_arch": list(s.net_arch)},
+            policy_kwargs=_policy_kwargs(s),
             tensorboard_log=str(run_dir / "tb"),
             seed=cfg.seed,
             verbose=0,

@@ -1,0 +1,29 @@
+# SAC with a 1D-CNN scan extractor, to compare with configs/sac.yaml (the MLP):
+# `python train.py --config configs/sac_cnn.yaml`.
+# One policy for every task: random obstacles, four pedestrians, and (in 80% of episodes)
+# random potential obstacles, safety zones and via points merged into the scan.
+# The env section takes the keys of configs/env/nav.yaml (defaults where left out).
+total_steps: 1000000
+n_envs: 2
+vec_env: dummy          # both envs in the training process: one core per run
+seed: 0
+torch_threads: 1
+checkpoint_every: 25000
+out_dir: runs
+env:
+  max_steps: 500
+  observation:
+    types:
+      scan: {sectors: 90}    # min-pooled 360 -> 90 beams for the MLP
+      goal: {}
+      velocity: {}
+sac:
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 1
+  learning_starts: 5000
+  net_arch: [256, 256]
+  extractor: cnn1d       # the circular 1D CNN over the scan (configs/sac.yaml: mlp)
