@@ -270,7 +270,11 @@ def make_node(params: NodeParams | None = None) -> Any:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the node until Ctrl-C; the robot gets a zero command on the way out."""
-    rclpy = import_ros()
+    try:
+        rclpy = import_ros()
+    except ImportError as exc:
+        print(f"lim2n ros_node: error: {exc}", file=sys.stderr)
+        return 2
     args = list(sys.argv if argv is None else argv)
     try:
         from rclpy.signals import SignalHandlerOptions
