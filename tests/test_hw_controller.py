@@ -244,5 +244,4 @@ def test_node_params_and_missing_rclpy_message() -> None:
     except ImportError:
         with pytest.raises(ImportError, match=r"ROS 2 install.*source .*lim2n\[hw\]"):
             ros_node.import_ros()
-        with pytest.raises(ImportError, match="rclpy"):
-            ros_node.main([])
+        assert ros_node.main([]) == 2  # a one-line message on stderr, no traceback
