@@ -1,0 +1,68 @@
+"""SAC training throughput on lim2n/Nav-v0 for several settings, side by side in one run.
+
+Run: ``python benchmarks/bench_training.py [--steps 1500]``. For each setting it trains
+SB3 SAC ([256, 256], batch 256, the configs/sac.yaml env) for ``--steps`` env steps after a
+short warm-up and prints env steps/s and gradient updates/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+import torch
+
+from lim2n.policies.sac import TrainConfig, make_vec_env
+
+SETTINGS: list[dict[str, Any]] = [
+    {"n_envs": 1, "vec_env": "dummy", "threads": 1, "train_freq": 1},
+    {"n_envs": 2, "vec_env": "dummy", "threads": 1, "train_freq": 1},
+    {"n_envs": 2, "vec_env": "subproc", "threads": 1, "train_freq": 1},
+    {"n_envs": 2, "vec_env": "dummy", "threads": 2, "train_freq": 1},
+    {"n_envs": 2, "vec_env": "dummy", "threads": 1, "train_freq": 2},
+]
+
+
+def measure(setting: dict[str, Any], steps: int) -> tuple[float, float]:
+    """(env steps/s, gradient updates/s) of one setting."""
+    from stable_baselines3 import SAC
+
+    torch.set_num_threads(setting["threads"])
+    cfg = TrainConfig.load(
+        "configs/sac.yaml", {"n_envs": setting["n_envs"], "vec_env": setting["vec_env"]}
+    )
+    env = make_vec_env(cfg)
+    warm = 512
+    model = SAC(
+        "MultiInputPolicy",
+        env,
+        batch_size=256,
+        learning_starts=warm,
+        train_freq=setting["train_freq"],
+        gradient_steps=1,
+        policy_kwargs={"net_arch": [256, 256]},
+        seed=0,
+    )
+    model.learn(warm + 256)  # fill the buffer, compile numba, warm up torch
+    n0, t0 = model._n_updates, time.perf_counter()
+    model.learn(steps, reset_num_timesteps=False)
+    dt = time.perf_counter() - t0
+    env.close()
+    return steps / dt, (model._n_updates - n0) / dt
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--steps", type=int, default=1500)
+    args = parser.parse_args()
+    head = ("n_envs", "vec_env", "threads", "train_freq", "env steps/s", "updates/s")
+    print("  ".join(f"{h:>11}" for h in head))
+    for s in SETTINGS:
+        sps, ups = measure(s, args.steps)
+        row = (s["n_envs"], s["vec_env"], s["threads"], s["train_freq"])
+        print("  ".join(f"{v!s:>11}" for v in row) + f"  {sps:11.1f}  {ups:11.1f}")
+
+
+if __name__ == "__main__":
+    main()
