@@ -323,10 +323,44 @@ def write_report(cfg: EvalConfig, results: list[dict[str, Any]], out: Path) -> d
             row = " | ".join(_pct(s["per_test"][t]["success_rate"]) for t in tests)
             lines.append(f"| {method} | {row} |")
         lines.append("")
+    lines += _task_lines(results)
     lines += _social_lines(results)
     (out / "results.md").write_text("\n".join(lines) + "\n")
     _figures(summary, results, out)
     return summary
+
+
+def _task_lines(results: list[dict[str, Any]]) -> list[str]:
+    """Following and guiding: success, time, share of time in the follow band, VIP distance."""
+    rows = [
+        "## Following and guiding",
+        "",
+        "| scenario | test | method | success | time (s) | time in follow band |"
+        " mean robot-VIP distance (m) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    keys = sorted(
+        {(r["scenario"], r["test"], r["method"]) for r in results if r["task"] != "goto"},
+        key=lambda k: (k[0] != "static", _test_order(k[1]), METHODS.index(k[2])),
+    )
+    for scenario, test, method in keys:
+        runs = [
+            r
+            for r in results
+            if (r["scenario"], r["test"], r["method"]) == (scenario, test, method)
+        ]
+        vip = [r["mean_vip_distance"] for r in runs if r["mean_vip_distance"] is not None]
+        band = (
+            _num(float(np.mean([r["follow_band_fraction"] for r in runs])), 2)
+            if test == "follow"
+            else "—"
+        )
+        rows.append(
+            f"| {scenario} | {test} | {method} | {_pct(np.mean([r['success'] for r in runs]))} | "
+            f"{_num(float(np.mean([r['time_s'] for r in runs])))} | {band} | "
+            f"{_num(float(np.mean(vip)), 2) if vip else '—'} |"
+        )
+    return [*rows, ""]
 
 
 def _social_lines(results: list[dict[str, Any]]) -> list[str]:
@@ -351,10 +385,14 @@ def _social_lines(results: list[dict[str, Any]]) -> list[str]:
         ]
         intr = [x["intrusion_share"] for x in runs]
         rows.append(
-            f"| {key[0]} | {key[1]} | {_num(min(d)) if d else 'no people'} | "
+            f"| {key[0]} | {key[1]} | {_contact(min(d)) if d else 'no people'} | "
             f"{_num(float(np.mean(intr)), 3)} |"
         )
     return [*rows, ""]
+
+
+def _contact(d: float) -> str:
+    return "0 (contact)" if d <= 0 else f"{d:.2f}"
 
 
 def _pct(v: float | None) -> str:

@@ -111,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="run one episode and write it as a GIF (or PNG)")
     demo.add_argument("--out", default="out/demo.gif", help="output .gif or .png path")
-    demo.add_argument("--seed", type=int, default=1, help="episode seed")
+    demo.add_argument("--seed", type=int, default=5, help="episode seed")
     demo.add_argument(
         "--policy", choices=["gap", "random"], default="gap", help="who drives (default: gap)"
     )

@@ -4,17 +4,22 @@ env:
   goal_tolerance: 0.3
   randomize_obstacles: true
   robot:
+    kind: unicycle
     radius: 0.2
     v_max: 0.6
+    v_min: 0.0
+    vy_max: 0.4
     w_max: 1.5
     a_max: 1.5
     alpha_max: 4.0
   lidar:
+    preset: ''
     num_beams: 360
     fov: 6.283185307179586
     range_min: 0.15
     range_max: 12.0
     noise_std: 0.0
+    noise_rel: 0.0
     dropout: 0.0
   world:
     map: apartment
@@ -121,7 +126,7 @@ eval_every: 25000
 eval_episodes: 20
 eval_seed: 100000
 out_dir: runs
-run_name: sac-main
+run_name: sac-cnn
 sac:
   learning_rate: 0.0003
   buffer_size: 300000
@@ -135,3 +140,4 @@ sac:
   net_arch:
   - 256
   - 256
+  extractor: cnn1d
