@@ -51,17 +51,18 @@ class NodeParams:
     cmd_vel_topic: str = "/cmd_vel"
     status_topic: str = "/lim2n/status"
     """std_msgs/String: why the robot is stopped, or ``driving``; published on change."""
-    rate_hz: float = 10.0
-    scan_timeout: float = 0.5
-    odom_timeout: float = 0.5
-    persons_timeout: float = 1.0
-    vip_timeout: float = 3.0
-    max_linear: float = 0.0
-    """Extra cap in m/s below the training limit (0: none); likewise the next two."""
-    max_lateral: float = 0.0
-    max_angular: float = 0.0
-    accel_limits: bool = True
-    min_valid_fraction: float = 0.05
+    # The controller's settings, flat as ROS parameters; defaults and meanings are
+    # ControllerConfig's (lim2n/hw/controller.py), so the two cannot drift apart.
+    rate_hz: float = ControllerConfig.rate_hz
+    scan_timeout: float = ControllerConfig.scan_timeout
+    odom_timeout: float = ControllerConfig.odom_timeout
+    persons_timeout: float = ControllerConfig.persons_timeout
+    vip_timeout: float = ControllerConfig.vip_timeout
+    max_linear: float = ControllerConfig.max_linear
+    max_lateral: float = ControllerConfig.max_lateral
+    max_angular: float = ControllerConfig.max_angular
+    accel_limits: bool = ControllerConfig.accel_limits
+    min_valid_fraction: float = ControllerConfig.min_valid_fraction
     laser_yaw: float = 0.0
     """Yaw of the scanner on the robot in rad (pi when mounted backwards)."""
     map_to_odom: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -96,19 +97,12 @@ class NodeParams:
     def controller_config(self) -> ControllerConfig:
         """The controller's settings from these params."""
         frame: Frame = "odom" if self.persons_frame == "odom" else "robot"
-        return ControllerConfig(
-            rate_hz=self.rate_hz,
-            scan_timeout=self.scan_timeout,
-            odom_timeout=self.odom_timeout,
-            persons_timeout=self.persons_timeout,
-            vip_timeout=self.vip_timeout,
-            max_linear=self.max_linear,
-            max_lateral=self.max_lateral,
-            max_angular=self.max_angular,
-            accel_limits=self.accel_limits,
-            min_valid_fraction=self.min_valid_fraction,
-            persons_frame=frame,
-        )
+        shared = {
+            f.name: getattr(self, f.name)
+            for f in dataclasses.fields(ControllerConfig)
+            if f.name != "persons_frame"
+        }
+        return ControllerConfig(**shared, persons_frame=frame)
 
     def build_controller(self) -> BridgeController:
         """The controller for these params: the model, its training config, the frames."""
