@@ -27,10 +27,10 @@ import gymnasium as gym
 import numpy as np
 
 import lim2n  # noqa: F401  (registers the envs)
-from lim2n.config import ConfigError, from_dict, load_config
+from lim2n.config import ConfigError, load_config, with_overrides
 from lim2n.envs.benchmark import BenchmarkTest, Scenario
 from lim2n.envs.constraints import Constraint, Mission
-from lim2n.evaluation import RATE_KEYS, run_episode, summarise
+from lim2n.evaluation import run_episode, summarise
 
 METHODS = ("lim2n", "rl_without_ci", "planner_with_ci")
 SIX_TESTS = ("1", "2", "3", "4", "5", "6")
@@ -69,14 +69,7 @@ class EvalConfig:
     @classmethod
     def load(cls, path: str | Path | None, overrides: dict[str, Any] | None = None) -> EvalConfig:
         """A config from YAML (or the defaults), with top-level ``overrides`` applied."""
-        cfg = cls() if path is None else load_config(cls, path)
-        if overrides:
-            from lim2n.config import to_dict
-
-            data = to_dict(cfg)
-            data.update({k: v for k, v in overrides.items() if v is not None})
-            cfg = from_dict(cls, data)
-        return cfg
+        return with_overrides(cls() if path is None else load_config(cls, path), overrides)
 
 
 # -- what each method is told ---------------------------------------------------------------
@@ -468,4 +461,4 @@ def _trajectory_figures(results: list[dict[str, Any]], out: Path) -> None:
             env.close()
 
 
-__all__ = ["METHODS", "RATE_KEYS", "EvalConfig", "run_benchmark", "summarise_runs", "write_report"]
+__all__ = ["METHODS", "EvalConfig", "run_benchmark", "summarise_runs", "write_report"]

@@ -152,6 +152,16 @@ def to_dict(obj: Any) -> Any:
     return obj
 
 
+def with_overrides(cfg: T, overrides: Mapping[str, Any] | None) -> T:
+    """``cfg`` with the top-level fields in ``overrides`` replaced (``None`` values are
+    skipped, as from unset CLI flags), checked as strictly as a config file."""
+    if not overrides:
+        return cfg
+    data = to_dict(cfg)
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    return from_dict(type(cfg), data)
+
+
 def load_yaml(path: str | Path) -> Any:
     """Read a YAML file, with errors that name the file."""
     p = Path(path)

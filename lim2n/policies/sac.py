@@ -10,13 +10,13 @@ import json
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from lim2n.config import ConfigError, from_dict, load_config, to_dict
+from lim2n.config import ConfigError, load_config, to_dict, with_overrides
 from lim2n.envs.config import EnvConfig
 
 
@@ -80,12 +80,7 @@ class TrainConfig:
     @classmethod
     def load(cls, path: str | Path, overrides: dict[str, Any] | None = None) -> TrainConfig:
         """Load a YAML config, then apply top-level ``overrides`` (e.g. from the CLI)."""
-        cfg = load_config(cls, path)
-        if overrides:
-            data = to_dict(cfg)
-            data.update({k: v for k, v in overrides.items() if v is not None})
-            cfg = from_dict(cls, data)
-        return cfg
+        return with_overrides(load_config(cls, path), overrides)
 
 
 def _policy_kwargs(s: SACConfig) -> dict[str, Any]:
@@ -221,8 +216,3 @@ def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool
     }
     (run_dir / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
     return run_dir
-
-
-def with_total_steps(cfg: TrainConfig, total_steps: int) -> TrainConfig:
-    """A copy of ``cfg`` with another length."""
-    return replace(cfg, total_steps=total_steps)
