@@ -38,6 +38,9 @@ reward:                    # CrowdNav-style; terms in info["reward_terms"]
   progress: 1.0            # per m gained toward g^t
   step: -0.01
   timeout: 0.0
+  hazard: -0.5             # every step on a potential obstacle or in a safety zone
+  waypoint: 1.0            # per via point passed
+  progress_metric: euclidean  # or geodesic: path length on the known map (envs/guidance.py)
 observation:
   types:                   # name -> params, in order
     scan: {sectors: 0}     # 0 keeps all beams; e.g. 90 min-pools into 90 sectors

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from lim2n.config import ConfigError, from_dict, load_config, to_dict
 from lim2n.envs.constraints import RandomConstraintsConfig
@@ -33,6 +33,10 @@ class RewardConfig:
     """Paid every step the robot touches a potential obstacle or is inside a safety zone."""
     waypoint: float = 1.0
     """Paid on passing each via point the robot was told."""
+    progress_metric: Literal["euclidean", "geodesic"] = "euclidean"
+    """How ``progress`` measures distance to g^t: ``euclidean`` (the straight line) or
+    ``geodesic`` (the path length on the known map around walls and told constraints,
+    :mod:`lim2n.envs.guidance`), which has no dead ends in front of walls."""
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ from lim2n.envs.constraints import (
     via_from,
 )
 from lim2n.envs.geometry import point_polygon_distance, point_segments_distance, rectangle
+from lim2n.envs.guidance import Guidance
 from lim2n.envs.lidar import Lidar
 from lim2n.envs.observation import build_observation
 from lim2n.envs.pedestrians import Crowd, PedestrianSpec
@@ -55,7 +56,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
 
     ## Observation
     A ``Dict`` (or one flat ``Box`` with ``observation.flatten``) of the configured types
-    (``scan``, ``goal``, ``velocity``, ``pedestrians``, ``local_map``); the defaults are:
+    (``scan``, ``goal``, ``path``, ``velocity``, ``pedestrians``, ``local_map``); the
+    defaults are:
 
     | key        | shape      | meaning                                       | range        |
     |------------|------------|-----------------------------------------------|--------------|
@@ -73,9 +75,11 @@ class NavEnv(gym.Env[Any, np.ndarray]):
 
     ## Rewards
     ``success`` on completing the task, ``collision`` on touching an obstacle or a person,
-    ``progress`` per metre gained toward g^t, ``step`` every step, ``timeout`` at truncation,
-    ``hazard`` every step on a potential obstacle or in a safety zone, ``waypoint`` per via
-    point passed; the terms of each step are in ``info["reward_terms"]``.
+    ``progress`` per metre gained toward g^t (along the straight line, or with
+    ``reward.progress_metric: geodesic`` along the path on the known map), ``step`` every
+    step, ``timeout`` at truncation, ``hazard`` every step on a potential obstacle or in a
+    safety zone, ``waypoint`` per via point passed; the terms of each step are in
+    ``info["reward_terms"]``.
 
     ## Episode end
     ``terminated`` when the task completes or on a collision with a laser-visible obstacle
@@ -147,6 +151,12 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.steps = 0
         self.trail: list[tuple[float, float]] = []
         self._prev_distance = 0.0
+        # The distance field to g^t, for the geodesic progress reward and the path
+        # observation; built at reset when either is configured.
+        self.guidance: Guidance | None = None
+        self._uses_guidance = (
+            cfg.reward.progress_metric == "geodesic" or "path" in cfg.observation.types
+        )
         self.observation_type = build_observation(
             self, cfg.observation.types, cfg.observation.flatten
         )
@@ -305,6 +315,14 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             route = self.crowd.routes[slot]
             self.goal = np.array(route[-1] if route else self.crowd.goals[slot], dtype=float)
         self._told = RegionSet.of(self.constraints)
+        if self._uses_guidance:
+            self.guidance = Guidance(
+                self.world.occupancy,
+                self.world.config.resolution,
+                self.world.map.height,
+                self.constraints,
+                self.robot.radius,
+            )
         self._truth_obstacles = [
             vertices(c.region) for c in self.hazards if c.kind == "potential_obstacle"
         ]
@@ -487,7 +505,13 @@ class NavEnv(gym.Env[Any, np.ndarray]):
 
     def _target_distance(self) -> float:
         t = self.target
-        return math.hypot(t[0] - self.robot.x, t[1] - self.robot.y)
+        straight = math.hypot(t[0] - self.robot.x, t[1] - self.robot.y)
+        if self.config.reward.progress_metric == "geodesic" and self.guidance is not None:
+            self.guidance.set_target(t)
+            d = self.guidance.distance(self.robot.position)
+            # Cut off (a robot pushed into a wall cell): the straight line is all there is.
+            return d if math.isfinite(d) else straight
+        return straight
 
     def _info(
         self,

@@ -143,6 +143,50 @@ class GoalObservation(ObservationType):
         return np.array([d, math.sin(bearing), math.cos(bearing)], dtype=np.float32)
 
 
+@register_observation("path")
+class PathObservation(ObservationType):
+    """The next subgoal on the way to g^t around walls and told constraints: the point
+    ``lookahead`` m down the geodesic distance field of :mod:`lim2n.envs.guidance`, as
+    ``[sin, cos]`` of its bearing in the robot frame, then the path length to g^t divided by
+    ``max_distance`` (clipped to 1). The field is drawn on the map the robot is given, so this
+    is what a global planner would hand a local controller."""
+
+    @dataclass(frozen=True)
+    class Params:
+        lookahead: float = 0.6
+        """How far down the path the subgoal lies, m."""
+        max_distance: float = 20.0
+        """Path length in m that maps to 1.0."""
+
+        def __post_init__(self) -> None:
+            if self.lookahead <= 0:
+                raise ValueError(f"lookahead must be > 0 m, got {self.lookahead}")
+            if self.max_distance <= 0:
+                raise ValueError(f"max_distance must be > 0 m, got {self.max_distance}")
+
+    def space(self) -> spaces.Box:
+        return spaces.Box(
+            np.array([-1.0, -1.0, 0.0], np.float32), np.array([1.0, 1.0, 1.0], np.float32)
+        )
+
+    def observe(self) -> Array:
+        guidance = self.env.guidance
+        if guidance is None:
+            raise RuntimeError("the path observation needs the env's guidance; reset the env")
+        x, y, theta = self.env.robot.pose
+        guidance.set_target(self.env.target)
+        here = np.array([x, y])
+        sx, sy = guidance.lookahead(here, self.params.lookahead)
+        if math.hypot(sx - x, sy - y) < 1e-6:  # on the target's cell: aim at g^t itself
+            sx, sy = self.env.target
+        bearing = math.atan2(sy - y, sx - x) - theta
+        length = guidance.distance(here)
+        if not math.isfinite(length):
+            length = self.params.max_distance
+        d = min(length / self.params.max_distance, 1.0)
+        return np.array([math.sin(bearing), math.cos(bearing), d], dtype=np.float32)
+
+
 @register_observation("velocity")
 class VelocityObservation(ObservationType):
     """The robot's own velocity: ``[v / v_max, w / w_max]``, or ``[vx / v_max, vy / vy_max,

@@ -43,12 +43,14 @@ from lim2n.envs.constraints import (
     constraints_from,
     mission_from,
 )
+from lim2n.envs.guidance import Guidance
 from lim2n.envs.lidar import Lidar, LidarConfig
 from lim2n.envs.nav_env import merge_scan
 from lim2n.envs.observation import build_observation
 from lim2n.envs.robot import make_robot
 from lim2n.envs.tasks import TASK_MODES, TaskMode
 from lim2n.envs.types import Array, FloatArray
+from lim2n.envs.world import World
 
 Frame = Literal["robot", "odom"]
 
@@ -287,7 +289,7 @@ class NavEnvAdapter:
 
     It has the attributes the observation types and task modes read from a
     :class:`~lim2n.envs.nav_env.NavEnv` (``config``, ``scan``, ``real_scan``, ``robot``,
-    ``crowd``, ``lidar``, ``target``, ``goal``, ``np_random``) and fills them from
+    ``crowd``, ``lidar``, ``target``, ``goal``, ``np_random``, ``guidance``) and fills them from
     :meth:`update_scan`, :meth:`update_odometry`, :meth:`update_persons` and
     :meth:`set_mission`; :meth:`observe` then gives the observation the policy expects.
     Training-only noise in the observation config (pedestrian position and velocity noise,
@@ -317,6 +319,10 @@ class NavEnvAdapter:
         self.constraints: tuple[Constraint, ...] = ()
         self._told = RegionSet.of(())
         self.task: TaskMode | None = None
+        # The path observation descends a distance field on the map the robot is given
+        # (config.world.map, no random clutter) with the told constraints drawn in.
+        self.guidance: Guidance | None = None
+        self._world: World | None = None
         self.person_gate = person_gate
         self._memory = _PersonMemory()
         self._next_id = 0
@@ -379,6 +385,17 @@ class NavEnvAdapter:
         self.mission = mission
         self.constraints = told
         self._told = RegionSet.of(told)
+        if "path" in self.config.observation.types:
+            if self._world is None:
+                self._world = World(self.config.world)
+            world = self._world
+            self.guidance = Guidance(
+                world.occupancy,
+                world.config.resolution,
+                world.map.height,
+                told,
+                self.config.robot.radius,
+            )
         # Following with no destination never completes.
         self.goal = np.array(mission.goal if mission.goal is not None else (math.inf, math.inf))
         old = self.crowd

@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from lim2n.envs.constraints import vertices
+from lim2n.envs.guidance import nearest_finite
 from lim2n.envs.types import FloatArray
 
 
@@ -127,13 +128,7 @@ class PlannerWithCI:
 
     def _nearest_free(self, cell: tuple[int, int]) -> tuple[int, int]:
         # The robot (or a goal) may sit inside the inflation: start from the nearest free cell.
-        if np.isfinite(self._cost[cell]):
-            return cell
-        free = np.argwhere(np.isfinite(self._cost))
-        if free.size == 0:
-            return cell
-        k = int(np.argmin(((free - np.array(cell)) ** 2).sum(1)))
-        return int(free[k, 0]), int(free[k, 1])
+        return nearest_finite(self._cost, cell)
 
     def _plan(self, target: FloatArray) -> None:
         env = self.env

@@ -1,0 +1,183 @@
+"""Geodesic guidance on the known map: a distance field to g^t and a lookahead point along it.
+
+A straight-line distance to the goal lies in a room with walls: the robot must often move
+away from the goal to reach it, and a policy rewarded for closing the straight line learns to
+stall in front of the wall. :class:`Guidance` computes, on a coarse copy of the map the robot
+is given (walls, furniture and the clutter present at reset) with the told constraints drawn
+in, the cost-weighted path length from every cell to the current target (a compiled
+Dijkstra). The env uses it for
+
+* the ``geodesic`` progress reward (``reward.progress_metric``): metres gained along the
+  path, not along the straight line; and
+* the ``path`` observation: the point ``lookahead`` metres down the field from the robot, in
+  the robot frame, the way a global planner hands a local controller its next subgoal.
+
+People are not in the field (they move; the scan shows them). Told constraints are costly but
+not walls, so a robot that starts inside one is led out of it; cells within the robot radius
+of a wall or a constraint cost more, which keeps paths in the middle of gaps.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import cv2
+import numpy as np
+from numba import njit
+
+from lim2n.envs.constraints import vertices
+from lim2n.envs.types import FloatArray
+
+_DR = np.array([-1, -1, -1, 0, 0, 1, 1, 1], dtype=np.int64)
+_DC = np.array([-1, 0, 1, -1, 1, -1, 0, 1], dtype=np.int64)
+_SQRT2 = math.sqrt(2.0)
+
+
+@njit(cache=True, nogil=True)
+def _field(cost: FloatArray, goal_r: int, goal_c: int) -> FloatArray:
+    """Cheapest 8-connected path cost (in cells) from every cell to the goal; inf where
+    unreachable. Entering a cell costs ``cost`` there times the step length."""
+    h, w = cost.shape
+    dist = np.full((h, w), np.inf)
+    dist[goal_r, goal_c] = 0.0
+    heap = [(0.0, goal_r * w + goal_c)]
+    while heap:
+        d, idx = heapq.heappop(heap)
+        r, c = idx // w, idx % w
+        if d > dist[r, c]:
+            continue
+        for k in range(8):
+            nr, nc = r + _DR[k], c + _DC[k]
+            if nr < 0 or nr >= h or nc < 0 or nc >= w:
+                continue
+            ce = cost[r, c]  # moving from (nr, nc) into (r, c) on the way to the goal
+            if not np.isfinite(cost[nr, nc]) or not np.isfinite(ce):
+                continue
+            step = _SQRT2 if _DR[k] != 0 and _DC[k] != 0 else 1.0
+            nd = d + step * ce
+            if nd < dist[nr, nc]:
+                dist[nr, nc] = nd
+                heapq.heappush(heap, (nd, nr * w + nc))
+    return dist
+
+
+@njit(cache=True, nogil=True)
+def _value(dist: FloatArray, fr: float, fc: float) -> float:
+    """Field value at the fractional cell (fr, fc): the best neighbour cell's value plus the
+    straight distance to its centre, so the value changes smoothly as the robot moves."""
+    h, w = dist.shape
+    r0, c0 = int(fr), int(fc)
+    best = np.inf
+    for dr in range(-1, 2):
+        for dc in range(-1, 2):
+            r, c = r0 + dr, c0 + dc
+            if r < 0 or r >= h or c < 0 or c >= w or not np.isfinite(dist[r, c]):
+                continue
+            v = dist[r, c] + math.hypot(fr - (r + 0.5), fc - (c + 0.5))
+            best = min(best, v)
+    return best
+
+
+@njit(cache=True, nogil=True)
+def _descend(dist: FloatArray, r: int, c: int, n: int) -> tuple[int, int]:
+    """The cell reached by ``n`` steepest-descent steps from (r, c), stopping at a minimum."""
+    h, w = dist.shape
+    for _ in range(n):
+        best, br, bc = dist[r, c], r, c
+        for k in range(8):
+            nr, nc = r + _DR[k], c + _DC[k]
+            if 0 <= nr < h and 0 <= nc < w and dist[nr, nc] < best:
+                best, br, bc = dist[nr, nc], nr, nc
+        if br == r and bc == c:
+            break
+        r, c = br, bc
+    return r, c
+
+
+def nearest_finite(cost: FloatArray, cell: tuple[int, int]) -> tuple[int, int]:
+    """``cell`` if its cost is finite, else the nearest cell that is (a point in a wall)."""
+    if np.isfinite(cost[cell]):
+        return cell
+    open_cells = np.argwhere(np.isfinite(cost))
+    if open_cells.size == 0:
+        return cell
+    k = int(np.argmin(((open_cells - np.array(cell)) ** 2).sum(1)))
+    return int(open_cells[k, 0]), int(open_cells[k, 1])
+
+
+class Guidance:
+    """The distance field of one episode: rebuilt when the map or the constraints change,
+    recomputed when the target moves to another cell.
+
+    ``occupancy`` is the world raster (uint8, 255 where occupied, row 0 at the top) at
+    ``resolution`` m; the field works on cells ``cell`` m wide (a multiple of it).
+    """
+
+    def __init__(
+        self,
+        occupancy: np.ndarray,
+        resolution: float,
+        height: float,
+        constraints: Sequence[Any] = (),
+        robot_radius: float = 0.2,
+        cell: float = 0.1,
+        constraint_cost: float = 30.0,
+    ) -> None:
+        factor = max(1, round(cell / resolution))
+        self.cell = resolution * factor
+        self.height = height
+        h, w = occupancy.shape
+        hc, wc = math.ceil(h / factor), math.ceil(w / factor)
+        padded = np.zeros((hc * factor, wc * factor), np.uint8)
+        padded[:h, :w] = occupancy
+        # A coarse cell is a wall if any fine cell in it is: thin walls stay closed.
+        walls = padded.reshape(hc, factor, wc, factor).max(axis=(1, 3)) > 0
+        told = np.zeros((hc, wc), np.uint8)
+        shift = 4
+        for c in constraints:
+            pts = self.to_cell(vertices(c.region))[:, ::-1] * (1 << shift)
+            cv2.fillPoly(told, [np.round(pts).astype(np.int32)], 255, cv2.LINE_8, shift)
+        free = (~walls & (told == 0)).astype(np.uint8)
+        free[0, :] = free[-1, :] = free[:, 0] = free[:, -1] = 0
+        gap = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) * self.cell
+        # Cheap in open space, dearer near things (paths keep to the middle of gaps),
+        # dear inside the robot radius of a wall or in a constraint, impassable in a wall.
+        cost = 1.0 + 2.0 * np.clip(1.0 - (gap - robot_radius) / 0.4, 0.0, 1.0)
+        cost[gap < robot_radius + 0.05] = 20.0
+        cost[told > 0] = constraint_cost
+        cost[walls] = np.inf
+        self.cost = np.ascontiguousarray(cost, dtype=np.float64)
+        self._goal: tuple[int, int] | None = None
+        self.dist = np.zeros_like(self.cost)
+
+    # -- coordinates -----------------------------------------------------------------
+    def to_cell(self, xy: FloatArray) -> FloatArray:
+        """Map metres (..., 2) to fractional (row, col) cells."""
+        xy = np.asarray(xy, dtype=np.float64)
+        return np.stack([(self.height - xy[..., 1]) / self.cell, xy[..., 0] / self.cell], -1)
+
+    def _clamp(self, rc: FloatArray) -> tuple[int, int]:
+        h, w = self.cost.shape
+        return int(min(max(rc[0], 0), h - 1)), int(min(max(rc[1], 0), w - 1))
+
+    # -- queries -----------------------------------------------------------------------
+    def set_target(self, xy: FloatArray) -> None:
+        """Aim the field at ``xy`` (m); recomputed only when it falls in another cell."""
+        goal = nearest_finite(self.cost, self._clamp(self.to_cell(xy)))
+        if goal != self._goal:
+            self.dist = _field(self.cost, goal[0], goal[1])
+            self._goal = goal
+
+    def distance(self, xy: FloatArray) -> float:
+        """Cost-weighted path length in m from ``xy`` to the target (inf if cut off)."""
+        fr, fc = self.to_cell(xy)
+        return float(_value(self.dist, float(fr), float(fc))) * self.cell
+
+    def lookahead(self, xy: FloatArray, metres: float) -> FloatArray:
+        """The point (m) about ``metres`` down the field from ``xy``: the next subgoal."""
+        r, c = self._clamp(self.to_cell(xy))
+        r, c = _descend(self.dist, r, c, max(1, round(metres / self.cell)))
+        return np.array([(c + 0.5) * self.cell, self.height - (r + 0.5) * self.cell])
