@@ -91,3 +91,33 @@ def test_cnn_extractor_builds_and_acts() -> None:
     flat = gym.make("lim2n/Nav-v0", config={"observation": {"flatten": True}})
     with pytest.raises(ValueError, match="needs a Dict observation"):
         ScanCNN(flat.observation_space)  # type: ignore[arg-type]
+
+
+def test_planner_demonstrations_fill_the_replay_buffer() -> None:
+    pytest.importorskip("stable_baselines3")
+    import numpy as np
+    from stable_baselines3 import SAC
+
+    from lim2n.policies.sac import collect_demonstrations, make_vec_env
+
+    cfg = TrainConfig.load(
+        ROOT / "configs" / "sac_path_demo.yaml", {"n_envs": 2, "demo_steps": 400}
+    )
+    assert cfg.demo_steps == 400
+    from dataclasses import replace
+
+    cfg = replace(cfg, env=replace(cfg.env, max_steps=60))
+    model = SAC("MultiInputPolicy", make_vec_env(cfg), buffer_size=1000, learning_starts=0)
+    stats = collect_demonstrations(model, cfg, cfg.demo_steps)
+    rb = model.replay_buffer
+    assert rb.pos == 200  # one row per vector step, two envs a row
+    assert stats["demo_episodes"] >= 1
+    # Stored actions are the planner's (not random): it drives forward toward the goal.
+    assert float(np.mean(rb.actions[:200, :, 0])) > -0.5
+    # A finished episode's next observation is its true end, not the next episode's start.
+    row, env_i = np.argwhere(rb.dones[:200] > 0)[0]
+    assert not np.allclose(
+        rb.next_observations["scan"][row, env_i], rb.observations["scan"][row + 1, env_i]
+    )
+    with pytest.raises(ValueError, match="demo_steps"):
+        TrainConfig.load(ROOT / "configs" / "sac.yaml", {"demo_steps": -1})

@@ -66,6 +66,10 @@ class TrainConfig:
     eval_episodes: int = 20
     eval_seed: int = 100_000
     """First seed of the held-back evaluation episodes (training uses other seeds)."""
+    demo_steps: int = 0
+    """Env steps of the constraint-aware planner (:class:`~lim2n.policies.planner.PlannerWithCI`)
+    on training episodes, stored in the replay buffer before SAC starts: demonstrations that
+    show the critic what reaching a goal looks like. Not counted in ``total_steps``."""
     out_dir: str = "runs"
     run_name: str = ""
     """Run folder name under out_dir; empty: ``sac-<seed>-<timestamp>``."""
@@ -74,6 +78,8 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.total_steps < 1 or self.n_envs < 1 or self.checkpoint_every < 1:
             raise ValueError("total_steps, n_envs and checkpoint_every must be >= 1")
+        if self.demo_steps < 0:
+            raise ValueError(f"demo_steps must be >= 0, got {self.demo_steps}")
         if self.vec_env not in ("subproc", "dummy"):
             raise ValueError(f"vec_env must be 'subproc' or 'dummy', got {self.vec_env!r}")
 
@@ -131,6 +137,54 @@ def make_vec_env(cfg: TrainConfig) -> Any:
     )
 
 
+def collect_demonstrations(model: Any, cfg: TrainConfig, steps: int) -> dict[str, float]:
+    """Drive training episodes (seeds apart from the run's) with the planner and add the
+    transitions to ``model``'s replay buffer. Returns the demonstrations' outcome counts."""
+    import numpy as np
+    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from lim2n.policies.planner import PlannerWithCI
+
+    env: Any = sb3_make_vec_env(
+        "lim2n:lim2n/Nav-v0",
+        n_envs=cfg.n_envs,
+        seed=cfg.seed + 1_000_000,
+        env_kwargs={"config": cfg.env.to_dict()},
+        vec_env_cls=DummyVecEnv,
+    )
+    planners = [PlannerWithCI(e) for e in env.envs]
+    obs = env.reset()
+    episodes = successes = 0
+    for _ in range(max(1, steps // cfg.n_envs)):
+        actions = np.stack([p(None) for p in planners])
+        step: Any = env.step(actions)
+        new_obs, rewards, dones, infos = step
+        # A finished env's new_obs is already the next episode's first: store the true end.
+        next_obs = (
+            {k: v.copy() for k, v in new_obs.items()}
+            if isinstance(new_obs, dict)
+            else new_obs.copy()
+        )
+        for i in np.flatnonzero(dones):
+            end = infos[i]["terminal_observation"]
+            if isinstance(next_obs, dict):
+                for k in next_obs:
+                    next_obs[k][i] = end[k]
+            else:
+                next_obs[i] = end
+            episodes += 1
+            successes += bool(infos[i].get("is_success"))
+        model.replay_buffer.add(obs, next_obs, actions, rewards, dones, infos)
+        obs = new_obs
+    env.close()
+    return {
+        "demo_steps": float(steps),
+        "demo_episodes": float(episodes),
+        "demo_success_rate": successes / max(1, episodes),
+    }
+
+
 def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool = True) -> Path:
     """Train SAC; write the run folder and return its path.
 
@@ -184,6 +238,12 @@ def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool
             seed=cfg.seed,
             verbose=0,
         )
+    demos: dict[str, float] = {}
+    if resume is None and cfg.demo_steps:
+        t_demo = time.time()
+        demos = collect_demonstrations(model, cfg, cfg.demo_steps)
+        demos["demo_wall_time_s"] = round(time.time() - t_demo, 1)
+        (run_dir / "demos.json").write_text(json.dumps(demos, indent=2) + "\n")
     checkpoints = CheckpointCallback(
         save_freq=max(1, cfg.checkpoint_every // cfg.n_envs),
         save_path=str(run_dir / "checkpoints"),
@@ -213,6 +273,7 @@ def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool
         "seed": cfg.seed,
         "num_timesteps": int(model.num_timesteps),
         "wall_time_s": round(time.time() - t0, 1),
+        **demos,
     }
     (run_dir / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
     return run_dir
