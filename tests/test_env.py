@@ -259,3 +259,41 @@ def test_shipped_config_file_is_the_defaults() -> None:
 
     path = Path(__file__).parent.parent / "configs" / "env" / "nav.yaml"
     assert EnvConfig.load(path) == EnvConfig()
+
+
+def test_proximity_and_discomfort_warn_before_contact() -> None:
+    env = NavEnv(
+        {
+            "randomize_obstacles": False,
+            "pedestrians": {"count": 0},
+            "reward": {"proximity": -2.0, "proximity_margin": 0.3, "discomfort": -1.0},
+        }
+    )
+    # 0.1 m of free space in front of the box (its left face at x = 6.9).
+    env.reset(seed=0, options={"start": [6.6, 3.8, 0.0], "goal": [5.0, 1.5]})
+    _, _, terminated, _, info = env.step(np.array([-1.0, 0.0]))  # stand still
+    assert not terminated
+    assert info["clearance"] < 0.3
+    assert info["reward_terms"]["proximity"] == pytest.approx(-2.0 * (0.3 - info["clearance"]))
+    assert info["reward_terms"]["discomfort"] == 0.0  # nobody about
+    far = NavEnv({"randomize_obstacles": False, "pedestrians": {"count": 0}})
+    far.reset(seed=0, options={"start": [6.6, 3.8, 0.0], "goal": [5.0, 1.5]})
+    _, _, _, _, info = far.step(np.array([-1.0, 0.0]))
+    assert info["reward_terms"]["proximity"] == 0.0  # off by default
+    crowd = NavEnv(
+        {"randomize_obstacles": False, "pedestrians": {"count": 0}, "reward": {"discomfort": -1.0}}
+    )
+    crowd.reset(
+        seed=0,
+        options={
+            "start": [3.0, 2.0, 0.0],
+            "goal": [5.0, 1.5],
+            "pedestrians": [{"id": 1, "position": [3.7, 2.0], "speed": 0.0}],
+        },
+    )
+    _, _, _, _, info = crowd.step(np.array([-1.0, 0.0]))
+    gap = info["pedestrian_distance"]
+    assert 0.0 < gap < crowd.config.pedestrians.personal_space
+    assert info["reward_terms"]["discomfort"] == pytest.approx(
+        -(crowd.config.pedestrians.personal_space - gap)
+    )

@@ -40,6 +40,9 @@ reward:                    # CrowdNav-style; terms in info["reward_terms"]
   timeout: 0.0
   hazard: -0.5             # every step on a potential obstacle or in a safety zone
   waypoint: 1.0            # per via point passed
+  proximity: 0.0            # per step, per m inside proximity_margin of an obstacle
+  proximity_margin: 0.25   # m of free distance
+  discomfort: 0.0          # per step, per m inside a person's personal_space
   progress_metric: euclidean  # or geodesic: path length on the known map (envs/guidance.py)
 observation:
   types:                   # name -> params, in order

@@ -33,6 +33,14 @@ class RewardConfig:
     """Paid every step the robot touches a potential obstacle or is inside a safety zone."""
     waypoint: float = 1.0
     """Paid on passing each via point the robot was told."""
+    proximity: float = 0.0
+    """Per step, per metre the robot's rim is inside ``proximity_margin`` of an obstacle: a
+    warning before the collision (0: off)."""
+    proximity_margin: float = 0.25
+    """Free distance in m to obstacles below which ``proximity`` is paid."""
+    discomfort: float = 0.0
+    """Per step, per metre the robot is inside a person's ``pedestrians.personal_space``
+    (body to body): CrowdNav's discomfort penalty (0: off)."""
     progress_metric: Literal["euclidean", "geodesic"] = "euclidean"
     """How ``progress`` measures distance to g^t: ``euclidean`` (the straight line) or
     ``geodesic`` (the path length on the known map around walls and told constraints,

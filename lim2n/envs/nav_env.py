@@ -78,7 +78,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     ``progress`` per metre gained toward g^t (along the straight line, or with
     ``reward.progress_metric: geodesic`` along the path on the known map), ``step`` every
     step, ``timeout`` at truncation, ``hazard`` every step on a potential obstacle or in a
-    safety zone, ``waypoint`` per via point passed; the terms of each step are in
+    safety zone, ``waypoint`` per via point passed, ``proximity`` per metre inside
+    ``reward.proximity_margin`` of an obstacle and ``discomfort`` per metre inside a person's
+    personal space (both off by default); the terms of each step are in
     ``info["reward_terms"]``.
 
     ## Episode end
@@ -116,8 +118,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         >>> obs["scan"].shape, info["is_success"]
         ((360,), False)
         >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-        >>> sorted(info["reward_terms"])
-        ['collision', 'hazard', 'progress', 'step', 'success', 'timeout', 'waypoint']
+        >>> sorted(info["reward_terms"])  # doctest: +NORMALIZE_WHITESPACE
+        ['collision', 'discomfort', 'hazard', 'progress', 'proximity', 'step', 'success',
+         'timeout', 'waypoint']
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012
@@ -391,8 +394,11 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         progress: float,
         in_hazard: bool = False,
         passed_via: bool = False,
+        clearances: tuple[float, float] = (math.inf, math.inf),
     ) -> dict[str, float]:
         r = self.config.reward
+        near_obstacle = max(0.0, r.proximity_margin - max(clearances[0], 0.0))
+        near_person = max(0.0, self.config.pedestrians.personal_space - max(clearances[1], 0.0))
         return {
             "success": r.success if completed and not collision else 0.0,
             "collision": r.collision if collision else 0.0,
@@ -401,6 +407,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             "timeout": r.timeout if truncated else 0.0,
             "hazard": r.hazard if in_hazard else 0.0,
             "waypoint": r.waypoint if passed_via else 0.0,
+            "proximity": r.proximity * near_obstacle,
+            "discomfort": r.discomfort * near_person,
         }
 
     def _extra_info(self) -> dict[str, Any]:
@@ -467,7 +475,13 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         progress = 0.0 if passed_via else self._prev_distance - distance
         self._prev_distance = distance
         terms = self._reward_terms(
-            completed, collision, truncated, progress, in_hazard[0] or in_hazard[1], passed_via
+            completed,
+            collision,
+            truncated,
+            progress,
+            in_hazard[0] or in_hazard[1],
+            passed_via,
+            clearances,
         )
         reward = float(sum(terms.values()))
         info = self._info(success, completed, hits, clearances, in_hazard, terms)
