@@ -78,7 +78,7 @@ def parsed_plan(
 ) -> tuple[Mission, list[Constraint]]:
     """The mission and constraints the language and sketch layers make of a test."""
     from lim2n.envs.constraints import constraints_from, mission_from
-    from lim2n.envs.world import StaticMap
+    from lim2n.envs.static_map import StaticMap
 
     try:
         from lim2n.llm import parse_instruction

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from shapely.geometry import Point
 
-from lim2n.envs.world import MapError, StaticMap, World, WorldConfig
+from lim2n.envs.static_map import MapError, StaticMap
+from lim2n.envs.world import World, WorldConfig
 from lim2n.llm import parse_instruction
 from lim2n.llm.functions import FunctionError, FunctionLibrary
 from lim2n.llm.semantic_map import SemanticMap, singular, words

@@ -13,7 +13,7 @@ from shapely.geometry import Point, Polygon
 
 from lim2n.cli import main
 from lim2n.envs.constraints import constraints_from
-from lim2n.envs.world import StaticMap
+from lim2n.envs.static_map import StaticMap
 from lim2n.sketch import SketchConfig, SketchError, interpret, interpret_strokes
 
 MAP = StaticMap.load("apartment")

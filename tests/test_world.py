@@ -5,7 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lim2n.envs.world import MapError, StaticMap, World, WorldConfig, builtin_maps
+from lim2n.envs.static_map import MapError, StaticMap, builtin_maps
+from lim2n.envs.world import World, WorldConfig
 
 
 def write(tmp_path: Path, text: str) -> Path:
@@ -116,7 +117,8 @@ def test_sampling_respects_clearance_and_reachability() -> None:
 
 
 def test_random_obstacles_keep_their_gap() -> None:
-    from lim2n.envs.geometry import polygon_segments, segment_segments_distance
+    from lim2n.envs.geometry import segment_segments_distance
+    from lim2n.envs.static_map import polygon_segments
 
     cfg = WorldConfig(obstacle_gap=0.5)
     world = World(cfg)

@@ -29,7 +29,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from lim2n.envs.geometry import polygon_segments
+from lim2n.envs.static_map import polygon_segments
 from lim2n.envs.types import FloatArray
 
 TaskName = Literal["goto", "follow", "guide"]

@@ -85,29 +85,6 @@ def segment_segments_distance(seg: FloatArray, segments: FloatArray) -> float:
     return best
 
 
-def polygon_segments(points: FloatArray) -> FloatArray:
-    """Edges of a closed polygon (k, 2) as segments (k, 4)."""
-    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    return np.concatenate([p, np.roll(p, -1, axis=0)], axis=1)
-
-
-def polyline_segments(points: FloatArray) -> FloatArray:
-    """Pieces of an open polyline (k, 2) as segments (k - 1, 4)."""
-    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    return np.concatenate([p[:-1], p[1:]], axis=1)
-
-
-def rectangle(
-    center: tuple[float, float], size: tuple[float, float], yaw: float = 0.0
-) -> FloatArray:
-    """Corners (4, 2), counter-clockwise, of a ``size = (length, width)`` box turned by ``yaw``."""
-    hl, hw = size[0] / 2, size[1] / 2
-    local = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]], dtype=np.float64)
-    c, s = math.cos(yaw), math.sin(yaw)
-    rot = np.array([[c, -s], [s, c]])
-    return np.asarray(local @ rot.T + np.asarray(center, dtype=np.float64), dtype=np.float64)
-
-
 @njit(cache=True, nogil=True)
 def point_polygon_distance(px: float, py: float, vertices: FloatArray) -> float:
     """Distance in m from a point to a closed polygon (k, 2); 0 inside it."""

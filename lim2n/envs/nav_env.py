@@ -25,12 +25,13 @@ from lim2n.envs.constraints import (
     vertices,
     via_from,
 )
-from lim2n.envs.geometry import point_polygon_distance, point_segments_distance, rectangle
+from lim2n.envs.geometry import point_polygon_distance, point_segments_distance
 from lim2n.envs.guidance import Guidance
 from lim2n.envs.lidar import Lidar
 from lim2n.envs.observation import build_observation
 from lim2n.envs.pedestrians import Crowd, PedestrianSpec
 from lim2n.envs.robot import make_robot
+from lim2n.envs.static_map import rectangle
 from lim2n.envs.tasks import TASK_MODES, TaskMode
 from lim2n.envs.types import Array, FloatArray
 from lim2n.envs.world import World

@@ -16,7 +16,7 @@ from lim2n.llm.interpreter import ConstraintSpec, PlanSpec, interpret
 from lim2n.llm.semantic_map import SemanticMap
 
 if TYPE_CHECKING:
-    from lim2n.envs.world import StaticMap
+    from lim2n.envs.static_map import StaticMap
 
 BACKENDS = ("rules", "openai")
 

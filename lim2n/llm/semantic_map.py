@@ -1,6 +1,6 @@
 """The semantic map the language layer reads: names, aliases and people over a StaticMap.
 
-The map file format is the one :class:`lim2n.envs.world.StaticMap` loads (DESIGN.md,
+The map file format is the one :class:`lim2n.envs.static_map.StaticMap` loads (DESIGN.md,
 "Semantic map YAML"); this module adds what language needs on top of it: phrase lookup
 with case, article, plural and spelling normalisation, head-noun matches that can be
 ambiguous ("the table" when there are two tables), people by name, and a compact text
@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the env package pulls in numba and cv2; only load it when a map is read
-    from lim2n.envs.world import MapObject, Person, StaticMap
+    from lim2n.envs.static_map import MapObject, Person, StaticMap
 
 _WORD = re.compile(r"[a-z0-9]+")
 
@@ -201,6 +201,6 @@ class SemanticMap:
 
 @lru_cache(maxsize=16)
 def _load_cached(name_or_path: str, stamp: int) -> SemanticMap:
-    from lim2n.envs.world import StaticMap
+    from lim2n.envs.static_map import StaticMap
 
     return SemanticMap(StaticMap.load(name_or_path))

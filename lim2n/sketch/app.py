@@ -234,7 +234,7 @@ def create_app(
 
     @app.post("/api/sketch", response_model=None)
     def sketch(body: SketchBody) -> dict[str, Any] | JSONResponse:
-        from lim2n.envs.world import StaticMap
+        from lim2n.envs.static_map import StaticMap
 
         c = _pick(body.scenario)
         try:

@@ -15,7 +15,7 @@ def sketch_command(args: argparse.Namespace) -> int:
     Bad input raises ValueError (or OSError) with a one-line message naming the stroke;
     ``lim2n.cli.main`` prints it on stderr and exits non-zero.
     """
-    from lim2n.envs.world import StaticMap
+    from lim2n.envs.static_map import StaticMap
     from lim2n.sketch.strokes import interpret
 
     smap = StaticMap.load(args.map)

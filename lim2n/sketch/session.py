@@ -28,7 +28,8 @@ from lim2n.envs.constraints import (
     constraints_from,
     via_from,
 )
-from lim2n.envs.world import StaticMap, World, WorldConfig
+from lim2n.envs.static_map import StaticMap
+from lim2n.envs.world import World, WorldConfig
 from lim2n.sketch.strokes import SketchConfig, SketchResult, interpret_strokes
 
 ParseFn = Callable[[str, str, str], dict[str, Any]]

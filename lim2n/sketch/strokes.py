@@ -18,7 +18,7 @@ spacing (a fast mouse, a touch screen) and hand jitter do not change the result.
 refused with a :class:`SketchError` naming the stroke, never dropped.
 
 Example:
-    >>> from lim2n.envs.world import StaticMap
+    >>> from lim2n.envs.static_map import StaticMap
     >>> loop = [[5.0, 3.6], [6.0, 3.6], [6.0, 4.4], [5.0, 4.4], [5.0, 3.7]]
     >>> result = interpret({"strokes": [loop], "clicks": [[9.0, 6.4]]}, StaticMap.load("apartment"))
     >>> [item.kind for item in result.items]
@@ -43,8 +43,8 @@ from lim2n.envs.constraints import (
     ViaPoint,
     vertices,
 )
+from lim2n.envs.static_map import StaticMap
 from lim2n.envs.types import FloatArray
-from lim2n.envs.world import StaticMap
 
 ItemKind = Literal["potential_obstacle", "route", "safety_zone", "goal"]
 
