@@ -2,9 +2,9 @@
 
 Times one control step as the ROS 2 node runs it: resample a recorded-size scan (an RPLIDAR
 A1 driver publishes about 1150 beams per turn) to the policy's 360, merge three told
-constraints as virtual obstacles, build the observation and run an SB3 SAC
-``MultiInputPolicy`` with [256, 256] layers on one torch thread. The target is under 10 ms
-at 10 Hz. Run: ``python benchmarks/bench_realtime.py [--steps 2000]``.
+constraints as virtual obstacles, build the observation (with the path subgoal on the
+map) and run an SB3 SAC ``MultiInputPolicy`` with [256, 256] layers on one torch thread.
+The target is under 10 ms at 10 Hz. Run: ``python benchmarks/bench_realtime.py [--steps 2000]``.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def main() -> None:
     from lim2n.hw import BridgeController, LaserScanData, NavEnvAdapter, Odometry, Persons
 
     torch.set_num_threads(1)
-    types = {"scan": {}, "goal": {}, "velocity": {}, "pedestrians": {"k": 4}}
+    types = {"scan": {}, "goal": {}, "path": {}, "velocity": {}, "pedestrians": {"k": 4}}
     env = NavEnv({"observation": {"types": types}})
     model = SAC("MultiInputPolicy", env, policy_kwargs={"net_arch": [256, 256]}, device="cpu")
 

@@ -1,7 +1,8 @@
-"""Learning curves of a training run: ``python benchmarks/plot_training.py RUN_DIR --out PNG``.
+"""Learning curves: ``python benchmarks/plot_training.py RUN_DIR [RUN_DIR ...] --out PNG``.
 
-Plots the held-out evaluation (``RUN_DIR/eval.csv``: success, collision and the three
-failure rates) and the training episodes' success rate and return from TensorBoard.
+With one run: the held-out evaluation (``RUN_DIR/eval.csv``: success, collision and the
+three failure rates) and the training episodes' success and collision rates from
+TensorBoard. With several: their training success and collision rates side by side.
 """
 
 from __future__ import annotations
@@ -32,11 +33,34 @@ def scalars(run: Path, tag: str) -> tuple[list[int], list[float]]:
     return steps, values
 
 
+def compare(runs: list[Path], out: Path) -> None:
+    """Training success and collision rates (last 100 episodes) of several runs."""
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.6))
+    for run in runs:
+        for ax, tag in ((ax1, "episode/success"), (ax2, "episode/collision")):
+            s, v = scalars(run, tag)
+            ax.plot(s, [100 * x for x in v], label=run.name)
+    for ax, what in ((ax1, "success"), (ax2, "collision")):
+        ax.set_title(f"training episodes: {what} (last 100 episodes)")
+        ax.set_xlabel("env steps")
+        ax.set_ylabel("%")
+        ax.set_ylim(-2, 102)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("run", type=Path)
+    parser.add_argument("run", type=Path, nargs="+")
     parser.add_argument("--out", type=Path, default=Path("docs/images/training.png"))
     args = parser.parse_args()
+    if len(args.run) > 1:
+        compare(args.run, args.out)
+        return
+    args.run = args.run[0]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.6))
     with (args.run / "eval.csv").open() as fh:
         rows = list(csv.DictReader(fh))

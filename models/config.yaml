@@ -104,12 +104,16 @@ env:
     timeout: 0.0
     hazard: -0.5
     waypoint: 1.0
+    progress_metric: geodesic
   observation:
     types:
       scan:
         sectors: 90
       goal:
         max_distance: 12.0
+      path:
+        lookahead: 0.6
+        max_distance: 20.0
       velocity: {}
     flatten: false
   render:
@@ -125,8 +129,9 @@ checkpoint_every: 25000
 eval_every: 25000
 eval_episodes: 20
 eval_seed: 100000
+demo_steps: 50000
 out_dir: runs
-run_name: sac-cnn
+run_name: sac-path-demo
 sac:
   learning_rate: 0.0003
   buffer_size: 300000
@@ -140,4 +145,4 @@ sac:
   net_arch:
   - 256
   - 256
-  extractor: cnn1d
+  extractor: mlp

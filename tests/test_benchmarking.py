@@ -70,9 +70,27 @@ def test_bad_config_and_missing_model_are_clear() -> None:
         run_benchmark(EvalConfig(model="nowhere.zip", episodes=1), progress=False)
 
 
-@pytest.mark.skipif(
-    not (ROOT / "models" / "sac_lim2n.zip").is_file(), reason="no shipped model in models/"
-)
+def test_shipped_model_drives_a_benchmark_test_to_the_goal() -> None:
+    from dataclasses import replace
+
+    import gymnasium as gym
+
+    from lim2n.evaluation import load_policy, run_env_config, run_episode
+
+    model = ROOT / "models" / "sac_lim2n.zip"
+    cfg = run_env_config(model)
+    assert cfg is not None, "models/config.yaml (the run config) must sit beside the model"
+    assert "path" in cfg.observation.types
+    env = gym.make(
+        "lim2n/Benchmark-v0", scenario="static", test=5, config=replace(cfg, max_steps=900)
+    )
+    act = load_policy(str(model), env)
+    runs = [run_episode(env, act, seed=s) for s in range(3)]
+    # Test 5: round the carpet, clear of the box, past the bookshelf, to the sofa.
+    assert sum(r["success"] for r in runs) >= 2, runs
+    assert not any(r["alpha"] or r["beta"] for r in runs)
+
+
 def test_quick_benchmark_end_to_end(tmp_path: Path) -> None:
     out = tmp_path / "quick"
     proc = subprocess.run(

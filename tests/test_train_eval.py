@@ -59,8 +59,11 @@ def test_tiny_sac_run_writes_run_folder_and_resumes(tmp_path: Path) -> None:
     assert result["episodes"] == 1
     with pytest.raises(ConfigError, match="exists"):
         train(cfg, progress_bar=False)
-    resumed = train(replace(cfg, total_steps=450), resume=ckpts[-1], progress_bar=False)
+    resumed = train(
+        replace(cfg, total_steps=450, run_name=""), resume=ckpts[-1], progress_bar=False
+    )
     assert resumed == run
+    assert TrainConfig.load(run / "config.yaml").run_name == "t"  # the folder it continues
     assert '"num_timesteps": 450' in (run / "meta.json").read_text()
 
 

@@ -10,7 +10,7 @@ import json
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -204,6 +204,8 @@ def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool
         if not resume.is_file():
             raise ConfigError(f"--resume {resume}: no such checkpoint file")
         run_dir = resume.parent.parent if resume.parent.name == "checkpoints" else resume.parent
+        # The resolved config names the folder it continues, whatever the command line said.
+        cfg = replace(cfg, out_dir=str(run_dir.parent), run_name=run_dir.name)
     else:
         name = cfg.run_name or f"sac-{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
         run_dir = Path(cfg.out_dir) / name
