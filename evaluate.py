@@ -31,12 +31,28 @@ def main() -> int:
     parser.add_argument("--workers", type=int, help="parallel processes")
     parser.add_argument("--no-progress", action="store_true")
     parser.add_argument("--policy", help="instead: evaluate one policy on random Nav-v0 episodes")
+    parser.add_argument(
+        "--env",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="with --policy: change one env setting of the model's run config (or of the "
+        "defaults), e.g. --env pedestrians.orca_fraction=0; repeatable",
+    )
     args = parser.parse_args()
+    if args.env and not args.policy:
+        parser.error("--env goes with --policy")
     if args.policy:
-        from lim2n.evaluation import evaluate
+        from lim2n.config import ConfigError
+        from lim2n.evaluation import evaluate, policy_env_config
 
+        try:
+            env_cfg = policy_env_config(args.policy, args.env)
+        except ConfigError as exc:
+            print(f"evaluate.py: {exc}", file=sys.stderr)
+            return 2
         result = evaluate(
-            args.policy, None, args.episodes or 20, 1000 if args.seed is None else args.seed
+            args.policy, env_cfg, args.episodes or 20, 1000 if args.seed is None else args.seed
         )
         print(json.dumps({k: v for k, v in result.items() if k != "runs"}, indent=2))
         return 0

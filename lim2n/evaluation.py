@@ -9,8 +9,10 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import yaml
 
 import lim2n  # noqa: F401  (registers the envs)
+from lim2n.config import ConfigError
 from lim2n.envs.config import EnvConfig
 from lim2n.policies import GapFollower
 
@@ -118,6 +120,28 @@ def summarise(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     out["time_to_goal_s"] = float(np.mean([e["time_s"] for e in ok])) if ok else None
     out["path_length_m"] = float(np.mean([e["path_m"] for e in ok])) if ok else None
     return out
+
+
+def policy_env_config(policy: str, settings: list[str]) -> EnvConfig | None:
+    """The env ``policy`` is evaluated in: its run config (a model ``.zip``) or the defaults,
+    with ``settings`` such as ``"pedestrians.orca_fraction=0"`` applied (values in YAML).
+    None when there is nothing to change (``evaluate`` then finds the run config itself)."""
+    if not settings:
+        return None
+    base = run_env_config(Path(policy)) if policy.endswith(".zip") else None
+    data = (base or EnvConfig()).to_dict()
+    for item in settings:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"env setting {item!r} is not KEY=VALUE, e.g. pedestrians.count=2")
+        node = data
+        *parents, leaf = key.split(".")
+        for part in parents:
+            if not isinstance(node.get(part), dict):
+                raise ConfigError(f"env setting {key!r}: {part!r} is not a section of the env")
+            node = node[part]
+        node[leaf] = yaml.safe_load(raw)
+    return EnvConfig.load(data)
 
 
 def evaluate(

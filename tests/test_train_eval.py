@@ -124,3 +124,18 @@ def test_planner_demonstrations_fill_the_replay_buffer() -> None:
     )
     with pytest.raises(ValueError, match="demo_steps"):
         TrainConfig.load(ROOT / "configs" / "sac.yaml", {"demo_steps": -1})
+
+
+def test_policy_env_settings_change_the_run_config() -> None:
+    from lim2n.evaluation import policy_env_config
+
+    model = str(ROOT / "models" / "sac_lim2n.zip")
+    assert policy_env_config(model, []) is None
+    cfg = policy_env_config(model, ["pedestrians.orca_fraction=0", "pedestrians.count=2"])
+    assert cfg is not None
+    assert cfg.pedestrians.orca_fraction == 0.0 and cfg.pedestrians.count == 2
+    assert "path" in cfg.observation.types  # the rest is the model's run config
+    with pytest.raises(ConfigError, match="orca_fractio"):
+        policy_env_config(model, ["pedestrians.orca_fractio=0"])
+    with pytest.raises(ConfigError, match="KEY=VALUE"):
+        policy_env_config("gap", ["pedestrians"])
