@@ -152,3 +152,37 @@ def test_bad_pedestrian_options_are_clear() -> None:
         )
     with pytest.raises(ValueError, match=r"position: expected two finite numbers"):
         env.reset(options={**opts, "pedestrians": [{"id": 1, "position": [5, float("nan")]}]})
+
+
+def test_orca_robot_margin_gives_the_robot_more_room() -> None:
+    def closest(margin: float) -> float:
+        env = NavEnv(
+            {
+                "randomize_obstacles": False,
+                "pedestrians": {"count": 0, "orca_robot_margin": margin},
+            }
+        )
+        # An ORCA walker heads straight through a robot that stands still.
+        env.reset(
+            seed=0,
+            options={
+                "start": [5.0, 2.8, 0.0],
+                "goal": [5.0, 1.2],
+                "pedestrians": [
+                    {"id": 1, "position": [7.5, 2.85], "route": [[2.5, 2.85]], "policy": "orca"}
+                ],
+            },
+        )
+        gaps = []
+        for _ in range(80):
+            _, _, terminated, _, info = env.step(np.array([-1.0, 0.0]))
+            gaps.append(info["pedestrian_distance"])
+            if terminated:
+                break
+        return min(gaps)
+
+    plain, wide = closest(0.0), closest(0.3)
+    assert wide > plain + 0.1
+    assert wide > 0.2
+    with pytest.raises(ValueError, match="orca_robot_margin"):
+        NavEnv({"pedestrians": {"orca_robot_margin": -0.1}})

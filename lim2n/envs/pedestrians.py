@@ -54,6 +54,10 @@ class PedestrianConfig:
     speed_range: tuple[float, float] = (0.4, 1.3)
     see_robot: bool = True
     """Pedestrians avoid the robot (false: CrowdNav's "invisible robot" setting)."""
+    orca_robot_margin: float = 0.0
+    """Extra radius in m that ORCA pedestrians see around the robot. RVO2 leaves half of
+    every avoidance to the other agent, and the robot does not reciprocate, so ORCA walkers
+    come too close to it; a margin makes up some of that (0: plain RVO2)."""
     goal_tolerance: float = 0.4
     """m from a goal at which a pedestrian takes its next goal."""
     goal_timeout: float = 30.0
@@ -68,6 +72,10 @@ class PedestrianConfig:
     def __post_init__(self) -> None:
         if self.count < 0:
             raise ValueError(f"pedestrians.count must be >= 0, got {self.count}")
+        if self.orca_robot_margin < 0:
+            raise ValueError(
+                f"pedestrians.orca_robot_margin must be >= 0 m, got {self.orca_robot_margin}"
+            )
         if not 0.0 <= self.orca_fraction <= 1.0:
             raise ValueError(f"orca_fraction must be in [0, 1], got {self.orca_fraction}")
         lo, hi = self.speed_range
@@ -344,6 +352,9 @@ class Crowd:
         if ns < n:
             assert self.orca is not None
             others = self._orca_others[: ns + end - n]
+            others_radii = radii[others]
+            if cfg.see_robot:
+                others_radii[-1] += cfg.orca_robot_margin  # the robot is the last of them
             new_pos[ns:], new_vel[ns:] = self.orca.step(
                 bodies[ns:n],
                 vels[ns:n],
@@ -353,7 +364,7 @@ class Crowd:
                 dt,
                 bodies[others],
                 vels[others],
-                radii[others],
+                others_radii,
                 validate=False,
             )
         self.positions = new_pos
