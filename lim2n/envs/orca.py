@@ -83,6 +83,8 @@ class OrcaCrowd:
     current velocity are set to their given velocity each step; they are avoided but not
     moved by this class. RVO2 assumes every agent takes half of the avoidance, which these do
     not, so near them ORCA pedestrians avoid only half as eagerly as the geometry demands.
+    ``PedestrianConfig.orca_robot_margin`` makes up for it around the robot by handing this
+    class a larger robot radius.
 
     RVO2 works in float32: positions come back rounded to about 1e-7 relative (5 µm at 40 m).
 
