@@ -22,7 +22,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import cv2
 import numpy as np
@@ -30,6 +30,9 @@ from numba import njit
 
 from lim2n.envs.constraints import vertices
 from lim2n.envs.types import FloatArray
+
+if TYPE_CHECKING:
+    from lim2n.envs.world import World
 
 _DR = np.array([-1, -1, -1, 0, 0, 1, 1, 1], dtype=np.int64)
 _DC = np.array([-1, 0, 1, -1, 1, -1, 0, 1], dtype=np.int64)
@@ -152,6 +155,15 @@ class Guidance:
         self.cost = np.ascontiguousarray(cost, dtype=np.float64)
         self._goal: tuple[int, int] | None = None
         self.dist = np.zeros_like(self.cost)
+
+    @classmethod
+    def for_world(
+        cls, world: World, constraints: Sequence[Any] = (), robot_radius: float = 0.2
+    ) -> Guidance:
+        """The field on ``world``'s current raster (its map and this episode's clutter)."""
+        return cls(
+            world.occupancy, world.config.resolution, world.map.height, constraints, robot_radius
+        )
 
     # -- coordinates -----------------------------------------------------------------
     def to_cell(self, xy: FloatArray) -> FloatArray:

@@ -320,13 +320,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             self.goal = np.array(route[-1] if route else self.crowd.goals[slot], dtype=float)
         self._told = RegionSet.of(self.constraints)
         if self._uses_guidance:
-            self.guidance = Guidance(
-                self.world.occupancy,
-                self.world.config.resolution,
-                self.world.map.height,
-                self.constraints,
-                self.robot.radius,
-            )
+            self.guidance = Guidance.for_world(self.world, self.constraints, self.robot.radius)
         self._truth_obstacles = [
             vertices(c.region) for c in self.hazards if c.kind == "potential_obstacle"
         ]

@@ -388,14 +388,7 @@ class NavEnvAdapter:
         if "path" in self.config.observation.types:
             if self._world is None:
                 self._world = World(self.config.world)
-            world = self._world
-            self.guidance = Guidance(
-                world.occupancy,
-                world.config.resolution,
-                world.map.height,
-                told,
-                self.config.robot.radius,
-            )
+            self.guidance = Guidance.for_world(self._world, told, self.config.robot.radius)
         # Following with no destination never completes.
         self.goal = np.array(mission.goal if mission.goal is not None else (math.inf, math.inf))
         old = self.crowd
