@@ -120,20 +120,22 @@ def _import_sb3() -> Any:
     return stable_baselines3
 
 
-def make_vec_env(cfg: TrainConfig) -> Any:
-    """The vectorised training envs (Monitor-wrapped for episode statistics)."""
+def make_vec_env(cfg: TrainConfig, seed: int | None = None, in_process: bool = False) -> Any:
+    """The vectorised training envs (Monitor-wrapped for episode statistics), seeded with
+    ``seed`` (default ``cfg.seed``); ``in_process`` forces a DummyVecEnv, whose ``envs`` the
+    caller can reach (the planner demonstrations need them)."""
     _import_sb3()
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    env_dict = cfg.env.to_dict()
+    subproc = cfg.n_envs > 1 and cfg.vec_env == "subproc" and not in_process
     return sb3_make_vec_env(
         "lim2n:lim2n/Nav-v0",
         n_envs=cfg.n_envs,
-        seed=cfg.seed,
-        env_kwargs={"config": env_dict},
+        seed=cfg.seed if seed is None else seed,
+        env_kwargs={"config": cfg.env.to_dict()},
         monitor_kwargs={"info_keywords": ("is_success", "collision")},
-        vec_env_cls=SubprocVecEnv if cfg.n_envs > 1 and cfg.vec_env == "subproc" else DummyVecEnv,
+        vec_env_cls=SubprocVecEnv if subproc else DummyVecEnv,
     )
 
 
@@ -141,18 +143,10 @@ def collect_demonstrations(model: Any, cfg: TrainConfig, steps: int) -> dict[str
     """Drive training episodes (seeds apart from the run's) with the planner and add the
     transitions to ``model``'s replay buffer. Returns the demonstrations' outcome counts."""
     import numpy as np
-    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv
 
     from lim2n.policies.planner import PlannerWithCI
 
-    env: Any = sb3_make_vec_env(
-        "lim2n:lim2n/Nav-v0",
-        n_envs=cfg.n_envs,
-        seed=cfg.seed + 1_000_000,
-        env_kwargs={"config": cfg.env.to_dict()},
-        vec_env_cls=DummyVecEnv,
-    )
+    env = make_vec_env(cfg, seed=cfg.seed + 1_000_000, in_process=True)
     planners = [PlannerWithCI(e) for e in env.envs]
     obs = env.reset()
     episodes = successes = 0
