@@ -21,6 +21,7 @@ from lim2n.llm.semantic_map import SemanticMap
 
 if TYPE_CHECKING:
     from lim2n.envs.constraints import PotentialObstacle, SafetyZone, ViaPoint
+    from lim2n.envs.static_map import MapObject
     from lim2n.envs.world import World
 
 ROBOT_RADIUS = 0.2
@@ -53,13 +54,7 @@ class FunctionLibrary:
     # -- geometry of objects -------------------------------------------------------------
     def footprint(self, name: str) -> Polygon:
         """The object's footprint (rotated by its yaw) as a shapely polygon."""
-        try:
-            return self.smap.object(name).shape
-        except KeyError as exc:
-            raise FunctionError(
-                f"no object {name!r} on map {self.smap.name!r} "
-                f"(objects: {', '.join(self.smap.object_names)})"
-            ) from exc
+        return self._object(name).shape
 
     def expand_location(self, name: str, r: float) -> Polygon:
         """The paper's ``expand_location(position, r)``: the footprint buffered by ``r`` m."""
@@ -103,14 +98,17 @@ class FunctionLibrary:
         return self._points[key]
 
     # -- internals ---------------------------------------------------------------------
-    def _canonical(self, name: str) -> str:
+    def _object(self, name: str) -> MapObject:
         try:
-            return self.smap.object(name).name
+            return self.smap.object(name)
         except KeyError as exc:
             raise FunctionError(
                 f"no object {name!r} on map {self.smap.name!r} "
                 f"(objects: {', '.join(self.smap.object_names)})"
             ) from exc
+
+    def _canonical(self, name: str) -> str:
+        return self._object(name).name
 
     def world(self) -> World:
         """The map's raster world (built on first use; costs a few ms)."""
