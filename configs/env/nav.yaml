@@ -32,6 +32,54 @@ world:
   obstacle_gap: 0.6        # m kept free around each random obstacle
   start_goal_min_distance: 3.0  # m
   spawn_clearance: 0.15    # m beyond the robot radius at start and goal
+pedestrians:
+  count: 4                 # random pedestrians per episode
+  orca_fraction: 0.5       # share driven by ORCA; the rest by the Social Force Model
+  radius: 0.25             # m
+  preferred_speed: 0.8     # m/s, mean
+  speed_std: 0.15          # m/s
+  speed_range: [0.4, 1.3]  # m/s
+  see_robot: true          # false: CrowdNav's invisible robot
+  orca_robot_margin: 0.3   # m added to the robot ORCA walkers avoid (0: plain RVO2)
+  goal_tolerance: 0.4      # m
+  goal_timeout: 30.0       # s before a stuck pedestrian takes a new goal
+  spawn_distance: 1.5      # m from the robot's start
+  personal_space: 0.5      # m of gap below which info flags an intrusion
+  sfm:                     # Social Force Model (lim2n/envs/sfm.py)
+    tau: 0.5
+    ped_strength: 8.0
+    ped_range: 0.3
+    anisotropy: 0.35
+    obstacle_strength: 10.0
+    obstacle_range: 0.2
+    max_speed_factor: 1.3
+    side_bias: 0.3
+    arrival_radius: 0.5
+    ped_cutoff: 2.0
+    obstacle_cutoff: 1.5
+    max_substep: 0.05
+  orca:                    # RVO2 via pyrvo (lim2n/envs/orca.py)
+    time_horizon: 2.0
+    time_horizon_obst: 1.0
+    neighbor_dist: 3.0
+    max_neighbors: 10
+task:
+  via_radius: 0.5          # m at which a via point counts as passed
+  follow_band: [0.8, 1.5]  # m behind the VIP
+  follow_distance: 1.1
+  follow_success_fraction: 0.6
+  vip_arrival: 0.6
+  guide_near: 1.2
+  guide_far: 2.5
+  vip_follow_range: 2.0
+  guide_arrival: 1.5
+constraints:               # random told constraints in training episodes
+  probability: 0.8         # share of episodes that get any
+  potential_obstacles: [0, 2]
+  potential_obstacle_size: [0.4, 1.2]  # m
+  safety_zones: [0, 2]
+  safety_margin: [0.2, 0.6]  # m
+  via_points: [0, 2]
 reward:                    # CrowdNav-style; terms in info["reward_terms"]
   success: 10.0
   collision: -10.0

@@ -54,10 +54,11 @@ class PedestrianConfig:
     speed_range: tuple[float, float] = (0.4, 1.3)
     see_robot: bool = True
     """Pedestrians avoid the robot (false: CrowdNav's "invisible robot" setting)."""
-    orca_robot_margin: float = 0.0
+    orca_robot_margin: float = 0.3
     """Extra radius in m that ORCA pedestrians see around the robot. RVO2 leaves half of
-    every avoidance to the other agent, and the robot does not reciprocate, so ORCA walkers
-    come too close to it; a margin makes up some of that (0: plain RVO2)."""
+    every avoidance to the other agent, and the robot does not reciprocate, so with plain
+    RVO2 (0) an ORCA walker brushes even a robot that stands still; people do not. The
+    default keeps such a walker about 0.3 m off a standing robot."""
     goal_tolerance: float = 0.4
     """m from a goal at which a pedestrian takes its next goal."""
     goal_timeout: float = 30.0
