@@ -162,6 +162,18 @@ def with_overrides(cfg: T, overrides: Mapping[str, Any] | None) -> T:
     return from_dict(type(cfg), data)
 
 
+def deep_update(base: Mapping[str, Any], changes: Mapping[str, Any]) -> dict[str, Any]:
+    """A copy of ``base`` with ``changes`` written in, section by section: a nested mapping
+    in ``changes`` updates the same section of ``base`` instead of replacing it."""
+    out = dict(base)
+    for key, value in changes.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = deep_update(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
 def load_yaml(path: str | Path) -> Any:
     """Read a YAML file, with errors that name the file."""
     p = Path(path)

@@ -139,3 +139,68 @@ def test_policy_env_settings_change_the_run_config() -> None:
         policy_env_config(model, ["pedestrians.orca_fractio=0"])
     with pytest.raises(ConfigError, match="KEY=VALUE"):
         policy_env_config("gap", ["pedestrians"])
+
+
+def test_curriculum_stages_reconfigure_the_training_envs(tmp_path: Path) -> None:
+    pytest.importorskip("stable_baselines3")
+    from dataclasses import replace
+
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from lim2n.policies.sac import CurriculumStage
+
+    cfg = TrainConfig.load(
+        ROOT / "configs" / "sac_path_curriculum.yaml",
+        {"total_steps": 240, "n_envs": 2, "out_dir": str(tmp_path), "run_name": "c"},
+    )
+    cfg = replace(
+        cfg,
+        env=replace(cfg.env, max_steps=30),
+        curriculum=(
+            CurriculumStage(until=80, env={"pedestrians": {"count": 0}}),
+            CurriculumStage(until=160, env={"pedestrians": {"count": 2}}),
+        ),
+        demo_steps=0,
+        eval_every=0,
+        checkpoint_every=1000,
+        sac=replace(cfg.sac, learning_starts=50, batch_size=16, buffer_size=500),
+    )
+    seen: list[tuple[int, int]] = []
+
+    class Watch(BaseCallback):
+        def _on_step(self) -> bool:
+            counts = self.training_env.get_attr("crowd")
+            if self.locals["dones"].any() or not seen:
+                seen.append((self.num_timesteps, max(len(c) for c in counts)))
+            return True
+
+    train(cfg, progress_bar=False, callbacks=[Watch()])
+    # Episodes of 30 steps: each stage's crowd appears after the episode running at its start.
+    assert all(n == 0 for t, n in seen if t <= 80)
+    assert any(n == 2 for t, n in seen if 110 < t <= 160)
+    assert all(n == 4 for t, n in seen if t > 200)
+
+
+def test_curriculum_rejects_what_a_running_env_cannot_change() -> None:
+    from lim2n.policies.sac import CurriculumStage
+
+    with pytest.raises(ValueError, match=r"curriculum\[0\]\.env changes lidar"):
+        TrainConfig(curriculum=(CurriculumStage(100, {"lidar": {"num_beams": 90}}),))
+    with pytest.raises(ValueError, match=r"curriculum\[1\]\.until must be > 100"):
+        TrainConfig(curriculum=(CurriculumStage(100), CurriculumStage(50)))
+    with pytest.raises(ConfigError, match=r"curriculum\[0\]\.env: .*pedestrians\.cuont"):
+        TrainConfig(curriculum=(CurriculumStage(100, {"pedestrians": {"cuont": 1}}),))
+
+
+def test_reconfigure_changes_what_episodes_draw_and_nothing_fixed() -> None:
+    from lim2n.envs import NavEnv
+
+    env = NavEnv({"pedestrians": {"count": 1}, "world": {"num_squares": 0, "num_segments": 0}})
+    env.reset(seed=0)
+    assert len(env.crowd) == 1 and not env.world.layout.random_squares
+    env.reconfigure({"pedestrians": {"count": 3}, "world": {"num_squares": 2, "num_segments": 0}})
+    env.reset(seed=0)
+    assert len(env.crowd) == 3 and len(env.world.layout.random_squares) == 2
+    with pytest.raises(ValueError, match=r"cannot change observation, world\.map"):
+        env.reconfigure({"observation": {"types": {"scan": {}}}, "world": {"map": "station"}})
+    assert len(env.crowd) == 3  # the failed call left the env as it was

@@ -124,3 +124,18 @@ class EnvConfig:
         """Plain data, YAML-safe, that :meth:`load` turns back into this config."""
         out: dict[str, Any] = to_dict(self)
         return out
+
+    def fixed_changes(self, other: EnvConfig) -> list[str]:
+        """The settings ``other`` changes that a running env cannot take (see
+        :meth:`NavEnv.reconfigure`): those that fix the spaces or the static map."""
+        changed = [
+            k
+            for k in ("dt", "robot", "lidar", "observation", "render")
+            if getattr(other, k) != getattr(self, k)
+        ]
+        changed += [
+            f"world.{k}"
+            for k in ("map", "resolution", "obstacle_gap")
+            if getattr(other.world, k) != getattr(self.world, k)
+        ]
+        return changed

@@ -482,6 +482,26 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         info = self._info(success, completed, hits, clearances, in_hazard, terms)
         return self.observation_type.observe(), reward, completed or collision, truncated, info
 
+    def reconfigure(self, config: EnvConfig | dict[str, Any] | str | Path) -> None:
+        """Take ``config`` from the next reset on: what episodes draw (random obstacles,
+        crowd, constraints), the task settings, the reward and the episode length. A training
+        curriculum calls this between stages. The sensors, robot, observation and map cannot
+        change (the spaces and the static raster hang on them); trying raises ValueError."""
+        new = EnvConfig.load(config)
+        changed = self.config.fixed_changes(new)
+        if changed:
+            raise ValueError(
+                f"reconfigure cannot change {', '.join(changed)}: they fix the observation and "
+                "action spaces or the static map; make a new env for that"
+            )
+        self.config = new
+        self.world.config = new.world
+        if new.pedestrians != self.crowd.config:
+            self.crowd = Crowd(new.pedestrians)
+        self._uses_guidance = (
+            new.reward.progress_metric == "geodesic" or "path" in new.observation.types
+        )
+
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
             return None

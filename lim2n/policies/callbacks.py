@@ -1,10 +1,11 @@
-"""SB3 callbacks: per-episode reward terms and failure rates, and periodic held-out eval."""
+"""SB3 callbacks: per-episode reward terms and failure rates, held-out eval, curriculum stages."""
 
 from __future__ import annotations
 
 import csv
 import time
 from collections import defaultdict, deque
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +13,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from lim2n.envs.config import EnvConfig
 from lim2n.evaluation import run_episode, summarise
 
 FLAGS = {
@@ -47,6 +49,33 @@ class EpisodeStatsCallback(BaseCallback):
         if self.history and any(dones):
             for key in self.history[0]:
                 self.logger.record(f"episode/{key}", float(np.mean([h[key] for h in self.history])))
+        return True
+
+
+class Curriculum(BaseCallback):
+    """Moves the training envs to the next curriculum stage as the run passes each of
+    ``bounds`` (env steps): ``env_at(num_timesteps)`` gives the stage's env config, which
+    each env takes at its next reset (``NavEnv.reconfigure``). Logs ``curriculum/stage``.
+    The stage is set at the start of learning too, so a resumed run picks up where it was."""
+
+    def __init__(self, bounds: list[int], env_at: Callable[[int], EnvConfig]) -> None:
+        super().__init__()
+        self.bounds = bounds
+        self.env_at = env_at
+        self.stage = -1
+
+    def _apply(self) -> None:
+        stage = sum(self.num_timesteps >= b for b in self.bounds)
+        if stage != self.stage:
+            self.stage = stage
+            self.training_env.env_method("reconfigure", self.env_at(self.num_timesteps).to_dict())
+        self.logger.record("curriculum/stage", stage)
+
+    def _on_training_start(self) -> None:
+        self._apply()
+
+    def _on_step(self) -> bool:
+        self._apply()
         return True
 
 

@@ -10,13 +10,14 @@ import json
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from lim2n.config import ConfigError, load_config, to_dict, with_overrides
+from lim2n.config import ConfigError, deep_update, load_config, to_dict, with_overrides
 from lim2n.envs.config import EnvConfig
 
 
@@ -45,6 +46,16 @@ class SACConfig:
 
 
 @dataclass(frozen=True)
+class CurriculumStage:
+    """Env changes that hold while a run is short of ``until`` env steps."""
+
+    until: int
+    env: dict[str, Any] = field(default_factory=dict)
+    """Keys of the env section (nested, as there) that differ in this stage, e.g.
+    ``{pedestrians: {count: 1}, world: {num_squares: 1}}``."""
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """One training run: env, length, parallelism, output and SAC settings."""
 
@@ -70,6 +81,11 @@ class TrainConfig:
     """Env steps of the constraint-aware planner (:class:`~lim2n.policies.planner.PlannerWithCI`)
     on training episodes, stored in the replay buffer before SAC starts: demonstrations that
     show the critic what reaching a goal looks like. Not counted in ``total_steps``."""
+    curriculum: tuple[CurriculumStage, ...] = ()
+    """Easier episodes first: each stage's env changes hold until its ``until`` (env steps,
+    increasing); after the last, the env section as written. Only what episodes draw, the
+    task, the reward and the episode length may change (see ``NavEnv.reconfigure``).
+    Demonstrations and the held-out evaluation use the env section as written."""
     out_dir: str = "runs"
     run_name: str = ""
     """Run folder name under out_dir; empty: ``sac-<seed>-<timestamp>``."""
@@ -82,6 +98,33 @@ class TrainConfig:
             raise ValueError(f"demo_steps must be >= 0, got {self.demo_steps}")
         if self.vec_env not in ("subproc", "dummy"):
             raise ValueError(f"vec_env must be 'subproc' or 'dummy', got {self.vec_env!r}")
+        last = 0
+        for i, stage in enumerate(self.curriculum):
+            if stage.until <= last:
+                raise ValueError(
+                    f"curriculum[{i}].until must be > {last} (stages in order), got {stage.until}"
+                )
+            last = stage.until
+            changed = self.env.fixed_changes(self.stage_env(i))
+            if changed:
+                raise ValueError(
+                    f"curriculum[{i}].env changes {', '.join(changed)}; a stage may change only "
+                    "what episodes draw, the task, the reward and max_steps"
+                )
+
+    def stage_env(self, index: int) -> EnvConfig:
+        """The env of curriculum stage ``index`` (the env section with its changes)."""
+        try:
+            return EnvConfig.load(deep_update(self.env.to_dict(), self.curriculum[index].env))
+        except (ConfigError, ValueError) as exc:
+            raise ConfigError(f"curriculum[{index}].env: {exc}") from exc
+
+    def env_at(self, steps: int) -> EnvConfig:
+        """The env a run trains in once it has taken ``steps`` env steps."""
+        for i, stage in enumerate(self.curriculum):
+            if steps < stage.until:
+                return self.stage_env(i)
+        return self.env
 
     @classmethod
     def load(cls, path: str | Path, overrides: dict[str, Any] | None = None) -> TrainConfig:
@@ -179,18 +222,24 @@ def collect_demonstrations(model: Any, cfg: TrainConfig, steps: int) -> dict[str
     }
 
 
-def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool = True) -> Path:
+def train(
+    cfg: TrainConfig,
+    resume: str | Path | None = None,
+    progress_bar: bool = True,
+    callbacks: Sequence[Any] = (),
+) -> Path:
     """Train SAC; write the run folder and return its path.
 
     The run folder holds ``config.yaml`` (resolved), ``command.txt``, ``meta.json`` (git
     commit, seed, wall time), ``checkpoints/``, TensorBoard logs in ``tb/`` and
     ``model.zip``. ``resume`` continues from a checkpoint or model zip inside a run folder.
+    ``callbacks`` (SB3 callbacks) run after the run's own.
     """
     sb3 = _import_sb3()
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
-    from lim2n.policies.callbacks import EpisodeStatsCallback, PeriodicEval
+    from lim2n.policies.callbacks import Curriculum, EpisodeStatsCallback, PeriodicEval
 
     torch.set_num_threads(cfg.torch_threads)
     if resume is not None:
@@ -246,9 +295,11 @@ def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool
         name_prefix="model",
         save_replay_buffer=True,
     )
-    callbacks = [checkpoints, EpisodeStatsCallback()]
+    own = [checkpoints, EpisodeStatsCallback()]
+    if cfg.curriculum:
+        own.append(Curriculum([st.until for st in cfg.curriculum], cfg.env_at))
     if cfg.eval_every:
-        callbacks.append(
+        own.append(
             PeriodicEval(
                 cfg.env.to_dict(), run_dir, cfg.eval_every, cfg.eval_episodes, cfg.eval_seed
             )
@@ -257,7 +308,7 @@ def train(cfg: TrainConfig, resume: str | Path | None = None, progress_bar: bool
     remaining = max(0, cfg.total_steps - model.num_timesteps)
     model.learn(
         total_timesteps=remaining,
-        callback=CallbackList(callbacks),
+        callback=CallbackList([*own, *callbacks]),
         reset_num_timesteps=resume is None,
         progress_bar=progress_bar,
         tb_log_name="sac",
