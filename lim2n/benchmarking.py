@@ -29,6 +29,7 @@ import numpy as np
 import lim2n  # noqa: F401  (registers the envs)
 from lim2n.config import ConfigError, load_config, with_overrides
 from lim2n.envs.benchmark import BenchmarkTest, Scenario
+from lim2n.envs.config import EnvConfig
 from lim2n.envs.constraints import Constraint, Mission
 from lim2n.evaluation import run_episode, summarise
 
@@ -142,6 +143,20 @@ def _policy(method: str, model: str, env: gym.Env[Any, Any]) -> Callable[[Any], 
     return act
 
 
+def policy_view(trained: EnvConfig) -> EnvConfig:
+    """The benchmark's env for a policy trained in ``trained``: the policy's control period,
+    robot, lidar and observation layout, and the benchmark's own everything else (the
+    pedestrians' behaviour and the goal tolerance), so every method meets the same people."""
+    base = EnvConfig()
+    return replace(
+        base,
+        dt=trained.dt,
+        robot=trained.robot,
+        lidar=trained.lidar,
+        observation=trained.observation,
+    )
+
+
 def _run(job: dict[str, Any]) -> dict[str, Any]:
     """One episode (in a worker process): returns its outcome and its trajectory."""
     import torch
@@ -149,14 +164,16 @@ def _run(job: dict[str, Any]) -> dict[str, Any]:
     torch.set_num_threads(1)
     from lim2n.evaluation import run_env_config
 
-    env_cfg = None
+    env_cfg = EnvConfig()
     if job["method"] != "planner_with_ci":
-        env_cfg = run_env_config(Path(job["model"]))
+        trained = run_env_config(Path(job["model"]))
+        if trained is not None:
+            env_cfg = policy_view(trained)
     env = gym.make(
         "lim2n/Benchmark-v0",
         scenario=job["scenario"],
         test=job["test"],
-        config=None if env_cfg is None else replace(env_cfg, max_steps=900),
+        config=replace(env_cfg, max_steps=900),
     )
     act = _policy(job["method"], job["model"], env)
     u: Any = env.unwrapped

@@ -103,3 +103,21 @@ def test_quick_benchmark_end_to_end(tmp_path: Path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) == {"static", "pedestrian"}
     assert set(summary["static"]) == {"lim2n", "rl_without_ci", "planner_with_ci"}
+
+
+def test_every_method_meets_the_benchmarks_pedestrians() -> None:
+    from lim2n.benchmarking import policy_view
+    from lim2n.envs.config import EnvConfig
+
+    trained = EnvConfig.load(
+        {
+            "goal_tolerance": 0.5,
+            "pedestrians": {"orca_robot_margin": 0.0, "count": 1},
+            "observation": {"types": {"scan": {"sectors": 90}, "goal": {}}},
+            "robot": {"v_max": 0.5},
+        }
+    )
+    view = policy_view(trained)
+    assert view.observation == trained.observation and view.robot == trained.robot
+    assert view.pedestrians == EnvConfig().pedestrians
+    assert view.goal_tolerance == EnvConfig().goal_tolerance
