@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -160,6 +160,21 @@ def with_overrides(cfg: T, overrides: Mapping[str, Any] | None) -> T:
     data = to_dict(cfg)
     data.update({k: v for k, v in overrides.items() if v is not None})
     return from_dict(type(cfg), data)
+
+
+def check_keys(
+    data: Mapping[str, Any],
+    known: Iterable[str],
+    where: str,
+    error: type[Exception] = ConfigError,
+    word: str = "key",
+) -> None:
+    """Raise ``error`` naming the first key of ``data`` that is not in ``known``, and the
+    keys that are (parsers of maps, plans and scenarios share this message)."""
+    allowed = sorted(known)
+    for key in data:
+        if key not in allowed:
+            raise error(f"{where}: unknown {word} {key!r}; expected any of {allowed}")
 
 
 def deep_update(base: Mapping[str, Any], changes: Mapping[str, Any]) -> dict[str, Any]:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from lim2n.config import ConfigError, load_yaml
+from lim2n.config import ConfigError, check_keys, load_yaml
 from lim2n.envs.config import EnvConfig
 from lim2n.envs.constraints import (
     Constraint,
@@ -113,9 +113,7 @@ def builtin_scenarios() -> list[str]:
 def _check_keys(data: Any, known: set[str], where: str) -> None:
     if not isinstance(data, dict):
         raise ConfigError(f"{where}: expected a mapping")
-    for key in data:
-        if key not in known:
-            raise ConfigError(f"{where}: unknown key {key!r}; expected any of {sorted(known)}")
+    check_keys(data, known, where)
 
 
 def _test(data: Any, where: str) -> BenchmarkTest:

@@ -29,6 +29,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from lim2n.config import check_keys
 from lim2n.envs.static_map import polygon_segments
 from lim2n.envs.types import FloatArray
 
@@ -203,12 +204,7 @@ def constraint_from_dict(data: Any, where: str = "constraint") -> Constraint:
         raise ConstraintError(
             f"{where}: expected a mapping with kind, name and polygon, got {data!r}"
         )
-    known = {"kind", "name", "margin", "polygon"}
-    for key in data:
-        if key not in known:
-            raise ConstraintError(
-                f"{where}: unknown field {key!r}; expected any of {sorted(known)}"
-            )
+    check_keys(data, ("kind", "name", "margin", "polygon"), where, ConstraintError, "field")
     kind = data.get("kind")
     name = str(data.get("name") or "")
     if "polygon" not in data:
@@ -255,11 +251,7 @@ def via_from(data: Any, where: str = "via", radius: float = 0.5) -> tuple[ViaPoi
         if not isinstance(v, dict):
             out.append(ViaPoint(_xy(v, f"{where}[{i}]"), "", radius))
             continue
-        for key in v:
-            if key not in ("name", "xy", "radius"):
-                raise ConstraintError(
-                    f"{where}[{i}]: unknown field {key!r}; expected any of ['name', 'radius', 'xy']"
-                )
+        check_keys(v, ("name", "xy", "radius"), f"{where}[{i}]", ConstraintError, "field")
         r = v.get("radius", radius)
         if (
             isinstance(r, bool)
@@ -280,12 +272,8 @@ def mission_from(data: Any, where: str = "mission", via_radius: float = 0.5) -> 
         return data
     if not isinstance(data, dict):
         raise ConstraintError(f"{where}: expected a mapping with task and goal, got {data!r}")
-    known = {"task", "vip", "goal", "via", "constraints", "clarify"}
-    for key in data:
-        if key not in known:
-            raise ConstraintError(
-                f"{where}: unknown field {key!r}; expected any of {sorted(known)}"
-            )
+    known = ("task", "vip", "goal", "via", "constraints", "clarify")
+    check_keys(data, known, where, ConstraintError, "field")
     if data.get("clarify"):
         raise ConstraintError(
             f"{where}: the plan asks for clarification ({data['clarify']!r}); answer it "

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
+from lim2n.config import check_keys
 from lim2n.envs.orca import OrcaCrowd, segments_to_obstacles
 from lim2n.envs.sfm import SocialForceModel, SocialForceParams
 from lim2n.envs.types import FloatArray
@@ -108,9 +109,7 @@ class PedestrianSpec:
         known = {"id", "name", "position", "goal", "route", "policy", "speed", "loop"}
         if not isinstance(data, dict):
             raise ValueError(f"{where}: expected a mapping with id and position, got {data!r}")
-        for key in data:
-            if key not in known:
-                raise ValueError(f"{where}: unknown field {key!r}; expected any of {sorted(known)}")
+        check_keys(data, known, where, ValueError, "field")
         pid = data.get("id")
         if not isinstance(pid, int) or isinstance(pid, bool):
             raise ValueError(f"{where}.id: expected an integer, got {pid!r}")

@@ -31,7 +31,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from lim2n.config import ConfigError, load_yaml
+from lim2n.config import ConfigError, check_keys, load_yaml
 from lim2n.envs.types import FloatArray
 
 
@@ -127,12 +127,7 @@ class StaticMap:
         if not isinstance(data, dict):
             raise MapError(f"{source}: a map file must be a mapping with 'size' and 'objects'")
         known = {"name", "size", "walls", "objects", "people", "resolution"}
-        for key in data:
-            if key not in known:
-                raise MapError(
-                    f"{source}: unknown top-level key {key!r}; expected one of "
-                    f"{', '.join(sorted(known))}"
-                )
+        check_keys(data, known, source, MapError, "top-level key")
         if "size" not in data:
             raise MapError(f"{source}: missing 'size: [width, height]' (metres)")
         width, height = _pair(data["size"], f"{source}: size")
@@ -239,11 +234,7 @@ def _map_object(entry: Any, where: str) -> MapObject:
     known = {"name", "center", "size", "yaw", "polygon", "aliases", "laser_visible"}
     if not isinstance(entry, dict):
         raise MapError(f"{where}: expected a mapping with name and center/size or polygon")
-    for key in entry:
-        if key not in known:
-            raise MapError(
-                f"{where}: unknown field {key!r}; expected one of {', '.join(sorted(known))}"
-            )
+    check_keys(entry, known, where, MapError, "field")
     name = entry.get("name")
     if not isinstance(name, str) or not name.strip():
         raise MapError(f"{where}: 'name' must be a non-empty string, got {name!r}")
