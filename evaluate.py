@@ -36,12 +36,11 @@ def main() -> int:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="with --policy: change one env setting of the model's run config (or of the "
-        "defaults), e.g. --env pedestrians.orca_fraction=0; repeatable",
+        help="change one env setting, e.g. --env pedestrians.orca_robot_margin=0; repeatable. "
+        "With --policy: of the model's run config (or the defaults); else: of the benchmark's "
+        "env, for every method",
     )
     args = parser.parse_args()
-    if args.env and not args.policy:
-        parser.error("--env goes with --policy")
     if args.policy:
         from lim2n.config import ConfigError
         from lim2n.evaluation import evaluate, policy_env_config
@@ -80,6 +79,7 @@ def main() -> int:
                 "model": args.model,
                 "told": args.told,
                 "workers": args.workers,
+                "env": tuple(args.env) or None,
             },
         )
         results = run_benchmark(cfg, progress=not args.no_progress)

@@ -31,7 +31,7 @@ from lim2n.config import ConfigError, load_config, with_overrides
 from lim2n.envs.benchmark import BenchmarkTest, Scenario
 from lim2n.envs.config import EnvConfig
 from lim2n.envs.constraints import Constraint, Mission
-from lim2n.evaluation import run_episode, summarise
+from lim2n.evaluation import apply_settings, run_episode, summarise
 
 METHODS = ("lim2n", "rl_without_ci", "planner_with_ci")
 SIX_TESTS = ("1", "2", "3", "4", "5", "6")
@@ -57,6 +57,9 @@ class EvalConfig:
     """Language backend for ``told: parsed``."""
     workers: int = 2
     """Parallel processes."""
+    env: tuple[str, ...] = ()
+    """Dotted ``KEY=VALUE`` changes to the benchmark's env for every method, e.g.
+    ``pedestrians.orca_robot_margin=0`` (plain RVO2 walkers)."""
 
     def __post_init__(self) -> None:
         for m in self.methods:
@@ -66,6 +69,12 @@ class EvalConfig:
             raise ValueError(f"told must be 'parsed' or 'expected', got {self.told!r}")
         if self.episodes < 1 or self.workers < 1:
             raise ValueError("episodes and workers must be >= 1")
+        changed = EnvConfig().fixed_changes(apply_settings(EnvConfig(), self.env))
+        if changed:
+            raise ValueError(
+                f"env settings may not change {', '.join(changed)}: those come from the "
+                "policy's own run"
+            )
 
     @classmethod
     def load(cls, path: str | Path | None, overrides: dict[str, Any] | None = None) -> EvalConfig:
@@ -173,7 +182,7 @@ def _run(job: dict[str, Any]) -> dict[str, Any]:
         "lim2n/Benchmark-v0",
         scenario=job["scenario"],
         test=job["test"],
-        config=replace(env_cfg, max_steps=900),
+        config=replace(apply_settings(env_cfg, job["env"]), max_steps=900),
     )
     act = _policy(job["method"], job["model"], env)
     u: Any = env.unwrapped
@@ -207,6 +216,7 @@ def jobs(cfg: EvalConfig) -> list[dict[str, Any]]:
                             "seed": cfg.seed + k,
                             "options": options,
                             "model": cfg.model,
+                            "env": cfg.env,
                         }
                     )
     return out
@@ -305,7 +315,8 @@ def write_report(cfg: EvalConfig, results: list[dict[str, Any]], out: Path) -> d
         "# Benchmark results",
         "",
         f"{cfg.episodes} episodes per test, seeds {cfg.seed}..{cfg.seed + cfg.episodes - 1}; "
-        f"told: {cfg.told}; model: `{cfg.model}`.",
+        f"told: {cfg.told}; model: `{cfg.model}`"
+        + (f"; env: {', '.join(f'`{s}`' for s in cfg.env)}." if cfg.env else "."),
         "",
         "## Failure rates over the six tests (the paper's table)",
         "",

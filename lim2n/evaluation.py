@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -129,7 +129,13 @@ def policy_env_config(policy: str, settings: list[str]) -> EnvConfig | None:
     if not settings:
         return None
     base = run_env_config(Path(policy)) if policy.endswith(".zip") else None
-    data = (base or EnvConfig()).to_dict()
+    return apply_settings(base or EnvConfig(), settings)
+
+
+def apply_settings(config: EnvConfig, settings: Iterable[str]) -> EnvConfig:
+    """``config`` with dotted ``KEY=VALUE`` settings (values in YAML) applied, checked as
+    strictly as a config file: ``["pedestrians.count=2", "robot.v_max=0.5"]``."""
+    data = config.to_dict()
     for item in settings:
         key, sep, raw = item.partition("=")
         if not sep or not key:

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from lim2n.benchmarking import EvalConfig, run_benchmark, summarise_runs, told_options, write_report
+from lim2n.config import ConfigError
 from lim2n.envs.benchmark import Scenario
 
 ROOT = Path(__file__).parent.parent
@@ -121,3 +122,17 @@ def test_every_method_meets_the_benchmarks_pedestrians() -> None:
     assert view.observation == trained.observation and view.robot == trained.robot
     assert view.pedestrians == EnvConfig().pedestrians
     assert view.goal_tolerance == EnvConfig().goal_tolerance
+
+
+def test_env_settings_reach_every_episode_and_the_report(tmp_path: Path) -> None:
+    plain = run_benchmark(planner_config(tests=("1",), episodes=1), progress=False)
+    cfg = planner_config(tests=("1",), episodes=1, env=("goal_tolerance=1.5",))
+    loose = run_benchmark(cfg, progress=False)
+    assert plain[0]["success"] and loose[0]["success"]
+    assert loose[0]["time_s"] < plain[0]["time_s"] - 1.0  # done 1.2 m sooner
+    write_report(cfg, loose, tmp_path)
+    assert "env: `goal_tolerance=1.5`" in (tmp_path / "results.md").read_text()
+    with pytest.raises(ValueError, match="may not change lidar"):
+        EvalConfig(env=("lidar.num_beams=90",))
+    with pytest.raises(ConfigError, match=r"pedestrians\.cuont"):
+        EvalConfig(env=("pedestrians.cuont=1",))
