@@ -65,7 +65,6 @@ def test_rl_without_ci_is_told_only_the_target() -> None:
 def test_bad_config_and_missing_model_are_clear() -> None:
     with pytest.raises(ValueError, match="unknown method 'human'"):
         EvalConfig(methods=("human",))
-    from lim2n.config import ConfigError
 
     with pytest.raises(ConfigError, match="no such file"):
         run_benchmark(EvalConfig(model="nowhere.zip", episodes=1), progress=False)
