@@ -2,7 +2,8 @@
 
 With one run: the held-out evaluation (``RUN_DIR/eval.csv``: success, collision and the
 three failure rates) and the training episodes' success and collision rates from
-TensorBoard. With several: their training success and collision rates side by side.
+TensorBoard. With several: their held-out success and training success and collision rates
+side by side.
 """
 
 from __future__ import annotations
@@ -33,15 +34,31 @@ def scalars(run: Path, tag: str) -> tuple[list[int], list[float]]:
     return steps, values
 
 
+def held_out(run: Path) -> tuple[list[int], list[dict[str, str]]]:
+    """Steps and rows of the run's periodic held-out evaluation (``eval.csv``)."""
+    path = run / "eval.csv"
+    if not path.is_file():
+        return [], []
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    return [int(r["timesteps"]) for r in rows], rows
+
+
 def compare(runs: list[Path], out: Path) -> None:
-    """Training success and collision rates (last 100 episodes) of several runs."""
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.6))
+    """Held-out success (20 episodes each, where the runs have it) and training success and
+    collision rates (last 100 episodes) of several runs. A curriculum's training episodes
+    are easier than the held-out ones, so only the first panel compares such runs fairly."""
+    fig, (ax0, ax1, ax2) = plt.subplots(1, 3, figsize=(15, 3.6))
     for run in runs:
+        t, rows = held_out(run)
+        ax0.plot(t, [100 * float(r["success_rate"]) for r in rows], marker=".", label=run.name)
         for ax, tag in ((ax1, "episode/success"), (ax2, "episode/collision")):
             s, v = scalars(run, tag)
             ax.plot(s, [100 * x for x in v], label=run.name)
+    ax0.set_title("held-out episodes: success (20 per point)")
     for ax, what in ((ax1, "success"), (ax2, "collision")):
         ax.set_title(f"training episodes: {what} (last 100 episodes)")
+    for ax in (ax0, ax1, ax2):
         ax.set_xlabel("env steps")
         ax.set_ylabel("%")
         ax.set_ylim(-2, 102)
@@ -62,9 +79,7 @@ def main() -> None:
         return
     args.run = args.run[0]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.6))
-    with (args.run / "eval.csv").open() as fh:
-        rows = list(csv.DictReader(fh))
-    t = [int(r["timesteps"]) for r in rows]
+    t, rows = held_out(args.run)
     for key in ("success_rate", "collision", "alpha", "beta", "gamma", "timeout"):
         ax1.plot(t, [100 * float(r[key]) for r in rows], label=key, marker=".")
     ax1.set_title("held-out evaluation (20 episodes each)")

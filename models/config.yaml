@@ -45,6 +45,7 @@ env:
     - 0.4
     - 1.3
     see_robot: true
+    orca_robot_margin: 0.3
     goal_tolerance: 0.4
     goal_timeout: 30.0
     spawn_distance: 1.5
@@ -104,6 +105,9 @@ env:
     timeout: 0.0
     hazard: -0.5
     waypoint: 1.0
+    proximity: 0.0
+    proximity_margin: 0.25
+    discomfort: 0.0
     progress_metric: geodesic
   observation:
     types:
@@ -130,8 +134,25 @@ eval_every: 25000
 eval_episodes: 20
 eval_seed: 100000
 demo_steps: 50000
+curriculum:
+- until: 100000
+  env:
+    pedestrians:
+      count: 1
+    world:
+      num_squares: 1
+      num_segments: 1
+    constraints:
+      probability: 0.5
+- until: 200000
+  env:
+    pedestrians:
+      count: 2
+    world:
+      num_squares: 2
+      num_segments: 2
 out_dir: runs
-run_name: sac-path-demo
+run_name: sac-curriculum
 sac:
   learning_rate: 0.0003
   buffer_size: 300000
