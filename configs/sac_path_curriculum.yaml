@@ -1,9 +1,9 @@
+# The shipped policy's config (models/sac_lim2n.zip is its 400k checkpoint):
+# `python train.py --config configs/sac_path_curriculum.yaml`.
 # As configs/sac_path_demo.yaml (path observation, geodesic progress, 50k steps of planner
 # demonstrations), with a curriculum: fewer random obstacles, pedestrians and constraints
-# in the first 200k steps, then the full env (the env section as written).
-# `python train.py --config configs/sac_path_curriculum.yaml`
-# The held-out evaluation and the demonstrations use the full env throughout, so the curves
-# compare with sac_path_demo's.
+# in the first 200k steps, then the full env (the env section as written). The held-out
+# evaluation and the demonstrations use the full env throughout.
 total_steps: 1000000
 n_envs: 2
 vec_env: dummy          # both envs in the training process: one core per run
