@@ -156,14 +156,7 @@ def policy_view(trained: EnvConfig) -> EnvConfig:
     """The benchmark's env for a policy trained in ``trained``: the policy's control period,
     robot, lidar and observation layout, and the benchmark's own everything else (the
     pedestrians' behaviour and the goal tolerance), so every method meets the same people."""
-    base = EnvConfig()
-    return replace(
-        base,
-        dt=trained.dt,
-        robot=trained.robot,
-        lidar=trained.lidar,
-        observation=trained.observation,
-    )
+    return replace(EnvConfig(), **{k: getattr(trained, k) for k in EnvConfig.POLICY_FIELDS})
 
 
 def _run(job: dict[str, Any]) -> dict[str, Any]:

@@ -1,6 +1,8 @@
 """train.py and evaluate.py: a tiny SAC run, resume, and seeded evaluation."""
 
+from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -32,21 +34,35 @@ def test_train_config_overrides_and_errors(tmp_path: Path) -> None:
         TrainConfig.load(bad)
 
 
+def tiny_run(
+    config: str, out: Path, name: str, steps: int, n_envs: int, max_steps: int, **fields: Any
+) -> TrainConfig:
+    """A config from ``configs/`` cut down to a run of seconds: short episodes and a small
+    SAC that starts learning after 100 steps; ``fields`` replace top-level settings."""
+    cfg = TrainConfig.load(
+        ROOT / "configs" / config,
+        {"total_steps": steps, "n_envs": n_envs, "out_dir": str(out), "run_name": name},
+    )
+    return replace(
+        cfg,
+        env=replace(cfg.env, max_steps=max_steps),
+        sac=replace(cfg.sac, learning_starts=100, batch_size=32, buffer_size=1000),
+        **fields,
+    )
+
+
 def test_tiny_sac_run_writes_run_folder_and_resumes(tmp_path: Path) -> None:
     pytest.importorskip("stable_baselines3")
-    cfg = TrainConfig.load(
-        ROOT / "configs" / "sac.yaml",
-        {"total_steps": 300, "n_envs": 1, "out_dir": str(tmp_path), "run_name": "t"},
-    )
-    from dataclasses import replace
-
-    cfg = replace(
-        cfg,
-        env=replace(cfg.env, max_steps=50),
+    cfg = tiny_run(
+        "sac.yaml",
+        tmp_path,
+        "t",
+        300,
+        1,
+        50,
         eval_every=150,
         eval_episodes=2,
         checkpoint_every=150,
-        sac=replace(cfg.sac, learning_starts=100, batch_size=32, buffer_size=1000),
     )
     run = train(cfg, progress_bar=False)
     for name in ("config.yaml", "command.txt", "meta.json", "model.zip", "best_model.zip"):
@@ -107,7 +123,6 @@ def test_planner_demonstrations_fill_the_replay_buffer() -> None:
         ROOT / "configs" / "sac_path_demo.yaml", {"n_envs": 2, "demo_steps": 400}
     )
     assert cfg.demo_steps == 400
-    from dataclasses import replace
 
     cfg = replace(cfg, env=replace(cfg.env, max_steps=60))
     model = SAC("MultiInputPolicy", make_vec_env(cfg), buffer_size=1000, learning_starts=0)
@@ -143,27 +158,25 @@ def test_policy_env_settings_change_the_run_config() -> None:
 
 def test_curriculum_stages_reconfigure_the_training_envs(tmp_path: Path) -> None:
     pytest.importorskip("stable_baselines3")
-    from dataclasses import replace
-
     from stable_baselines3.common.callbacks import BaseCallback
 
     from lim2n.policies.sac import CurriculumStage
 
-    cfg = TrainConfig.load(
-        ROOT / "configs" / "sac_path_curriculum.yaml",
-        {"total_steps": 240, "n_envs": 2, "out_dir": str(tmp_path), "run_name": "c"},
+    stages = (
+        CurriculumStage(until=80, env={"pedestrians": {"count": 0}}),
+        CurriculumStage(until=160, env={"pedestrians": {"count": 2}}),
     )
-    cfg = replace(
-        cfg,
-        env=replace(cfg.env, max_steps=30),
-        curriculum=(
-            CurriculumStage(until=80, env={"pedestrians": {"count": 0}}),
-            CurriculumStage(until=160, env={"pedestrians": {"count": 2}}),
-        ),
+    cfg = tiny_run(
+        "sac_path_curriculum.yaml",
+        tmp_path,
+        "c",
+        240,
+        2,
+        30,
+        curriculum=stages,
         demo_steps=0,
         eval_every=0,
         checkpoint_every=1000,
-        sac=replace(cfg.sac, learning_starts=50, batch_size=16, buffer_size=500),
     )
     seen: list[tuple[int, int]] = []
 

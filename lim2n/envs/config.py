@@ -125,13 +125,14 @@ class EnvConfig:
         out: dict[str, Any] = to_dict(self)
         return out
 
+    POLICY_FIELDS = ("dt", "robot", "lidar", "observation")
+    """What a trained policy is bound to: its control period, body, sensor and inputs."""
+
     def fixed_changes(self, other: EnvConfig) -> list[str]:
         """The settings ``other`` changes that a running env cannot take (see
         :meth:`NavEnv.reconfigure`): those that fix the spaces or the static map."""
         changed = [
-            k
-            for k in ("dt", "robot", "lidar", "observation", "render")
-            if getattr(other, k) != getattr(self, k)
+            k for k in (*self.POLICY_FIELDS, "render") if getattr(other, k) != getattr(self, k)
         ]
         changed += [
             f"world.{k}"

@@ -158,15 +158,18 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         # The distance field to g^t, for the geodesic progress reward and the path
         # observation; built at reset when either is configured.
         self.guidance: Guidance | None = None
-        self._uses_guidance = (
-            cfg.reward.progress_metric == "geodesic" or "path" in cfg.observation.types
-        )
         self.observation_type = build_observation(
             self, cfg.observation.types, cfg.observation.flatten
         )
         self.observation_space = self.observation_type.space()
         self.action_space = self.robot.action_space()
         self._renderer: Any = None
+
+    @property
+    def _uses_guidance(self) -> bool:
+        """Whether resets build the distance field (geodesic progress or the path obs)."""
+        cfg = self.config
+        return cfg.reward.progress_metric == "geodesic" or "path" in cfg.observation.types
 
     # -- hooks for subclasses --------------------------------------------------------
     @property
@@ -498,9 +501,6 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.world.config = new.world
         if new.pedestrians != self.crowd.config:
             self.crowd = Crowd(new.pedestrians)
-        self._uses_guidance = (
-            new.reward.progress_metric == "geodesic" or "path" in new.observation.types
-        )
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":

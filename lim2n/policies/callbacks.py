@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import time
 from collections import defaultdict, deque
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -54,21 +53,22 @@ class EpisodeStatsCallback(BaseCallback):
 
 class Curriculum(BaseCallback):
     """Moves the training envs to the next curriculum stage as the run passes each of
-    ``bounds`` (env steps): ``env_at(num_timesteps)`` gives the stage's env config, which
-    each env takes at its next reset (``NavEnv.reconfigure``). Logs ``curriculum/stage``.
-    The stage is set at the start of learning too, so a resumed run picks up where it was."""
+    ``bounds`` (env steps): stage ``k`` trains in ``envs[k]`` (one more than ``bounds``: the
+    last is the full env), which each env takes at its next reset (``NavEnv.reconfigure``).
+    Logs ``curriculum/stage``. The stage is set at the start of learning too, so a resumed
+    run picks up where it was."""
 
-    def __init__(self, bounds: list[int], env_at: Callable[[int], EnvConfig]) -> None:
+    def __init__(self, bounds: list[int], envs: list[EnvConfig]) -> None:
         super().__init__()
         self.bounds = bounds
-        self.env_at = env_at
+        self.envs = [e.to_dict() for e in envs]
         self.stage = -1
 
     def _apply(self) -> None:
         stage = sum(self.num_timesteps >= b for b in self.bounds)
         if stage != self.stage:
             self.stage = stage
-            self.training_env.env_method("reconfigure", self.env_at(self.num_timesteps).to_dict())
+            self.training_env.env_method("reconfigure", self.envs[stage])
         self.logger.record("curriculum/stage", stage)
 
     def _on_training_start(self) -> None:

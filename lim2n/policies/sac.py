@@ -119,13 +119,6 @@ class TrainConfig:
         except (ConfigError, ValueError) as exc:
             raise ConfigError(f"curriculum[{index}].env: {exc}") from exc
 
-    def env_at(self, steps: int) -> EnvConfig:
-        """The env a run trains in once it has taken ``steps`` env steps."""
-        for i, stage in enumerate(self.curriculum):
-            if steps < stage.until:
-                return self.stage_env(i)
-        return self.env
-
     @classmethod
     def load(cls, path: str | Path, overrides: dict[str, Any] | None = None) -> TrainConfig:
         """Load a YAML config, then apply top-level ``overrides`` (e.g. from the CLI)."""
@@ -297,7 +290,8 @@ def train(
     )
     own = [checkpoints, EpisodeStatsCallback()]
     if cfg.curriculum:
-        own.append(Curriculum([st.until for st in cfg.curriculum], cfg.env_at))
+        stages = [cfg.stage_env(i) for i in range(len(cfg.curriculum))] + [cfg.env]
+        own.append(Curriculum([st.until for st in cfg.curriculum], stages))
     if cfg.eval_every:
         own.append(
             PeriodicEval(
