@@ -35,6 +35,8 @@ env:
     obstacle_gap: 0.6
     start_goal_min_distance: 3.0
     spawn_clearance: 0.15
+    detour_goals: 0.5
+    detour_candidates: 8
   pedestrians:
     count: 4
     orca_fraction: 0.5
@@ -70,6 +72,7 @@ env:
       max_neighbors: 10
   task:
     via_radius: 0.5
+    via_reach: 0.25
     follow_band:
     - 0.8
     - 1.5
@@ -118,41 +121,27 @@ env:
       path:
         lookahead: 0.6
         max_distance: 20.0
+        line_of_sight: true
       velocity: {}
     flatten: false
   render:
     pixels_per_metre: 50.0
     ray_stride: 6
     trail: true
-total_steps: 1000000
+total_steps: 300000
 n_envs: 2
 vec_env: dummy
-seed: 0
+seed: 2
 torch_threads: 1
 checkpoint_every: 25000
 eval_every: 25000
 eval_episodes: 20
 eval_seed: 100000
-demo_steps: 50000
-curriculum:
-- until: 100000
-  env:
-    pedestrians:
-      count: 1
-    world:
-      num_squares: 1
-      num_segments: 1
-    constraints:
-      probability: 0.5
-- until: 200000
-  env:
-    pedestrians:
-      count: 2
-    world:
-      num_squares: 2
-      num_segments: 2
+demo_steps: 0
+curriculum: []
+init_from: runs/sac-curriculum/checkpoints/model_400000_steps.zip
 out_dir: runs
-run_name: sac-curriculum
+run_name: sac-los
 sac:
   learning_rate: 0.0003
   buffer_size: 300000
@@ -161,7 +150,7 @@ sac:
   tau: 0.005
   train_freq: 1
   gradient_steps: 1
-  learning_starts: 5000
+  learning_starts: 2000
   ent_coef: auto
   net_arch:
   - 256

@@ -207,6 +207,29 @@ def test_random_obstacles_change_with_seed_and_keep_start_goal_apart() -> None:
     assert not np.array_equal(layouts[0], layouts[1])
 
 
+def _detours(detour_goals: float, seeds: range) -> list[float]:
+    """Path length over straight distance from start to goal, per seeded episode."""
+    from lim2n.envs.guidance import Guidance
+
+    env = NavEnv({"world": {"detour_goals": detour_goals}, "constraints": {"probability": 0}})
+    out = []
+    for seed in seeds:
+        env.reset(seed=seed)
+        field = Guidance.for_world(env.world, (), env.robot.radius)
+        field.set_target(env.robot.position)
+        out.append(field.distance(env.goal) / math.dist(env.goal, env.robot.position))
+        assert env.world.is_free(env.goal, env.robot.radius)  # still a valid goal
+    return out
+
+
+def test_detour_goals_draw_longer_ways_round() -> None:
+    plain, detour = _detours(0.0, range(40)), _detours(1.0, range(40))
+    assert np.mean(detour) > np.mean(plain) + 0.1
+    assert np.mean(np.array(detour) > 1.3) > 2 * np.mean(np.array(plain) > 1.3)
+    with pytest.raises(ValueError, match="detour_goals must be in"):
+        NavEnv({"world": {"detour_goals": 1.5}})
+
+
 def test_render_rgb_array() -> None:
     env = gym.make("lim2n/Nav-v0", render_mode="rgb_array")
     env.reset(seed=0)

@@ -40,6 +40,22 @@ def test_field_goes_around_a_wall() -> None:
     assert g.distance(sub) < g.distance(here)
 
 
+def test_line_of_sight_subgoal_does_not_cut_the_wall_end() -> None:
+    from shapely.geometry import LineString
+
+    g = Guidance(_room_with_wall(), RES, HEIGHT, robot_radius=0.2)
+    g.set_target(np.array([1.5, 4.0]))
+    wall = box(2.5, 1.0, 2.55, 5.0)
+    for here in (np.array([2.85, 1.3]), np.array([2.75, 0.8])):  # coming round its end
+        plain, seen = g.lookahead(here, 0.6), g.lookahead(here, 0.6, line_of_sight=True)
+        # Driving straight at the plain subgoal would put the robot's radius on the wall.
+        assert LineString([here, plain]).distance(wall) < 0.2
+        assert LineString([here, seen]).distance(wall) >= 0.2
+        assert g.distance(seen) < g.distance(here) - 0.5  # still well down the path
+    open_floor = np.array([3.5, 4.0])
+    assert np.array_equal(g.lookahead(open_floor, 0.6), g.lookahead(open_floor, 0.6, True))
+
+
 def test_told_constraint_costs_a_detour() -> None:
     occ = np.zeros((100, 100), np.uint8)
     carpet = PotentialObstacle("carpet", box(2.0, 1.0, 3.0, 4.0))

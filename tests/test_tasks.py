@@ -104,6 +104,34 @@ def test_mission_via_points_use_configured_via_radius() -> None:
     assert not passed
 
 
+def _passed_at(env: NavEnv, via: tuple[float, float], steps: int) -> float:
+    """Drive straight ahead; the robot's distance to ``via`` when g^t moved on from it."""
+    for _ in range(steps):
+        _, _, _, _, info = env.step(FORWARD)
+        if info["waypoints_passed"]:
+            return math.dist(env.robot.position, via)
+    raise AssertionError("the via point was never passed")
+
+
+def test_via_point_is_reached_close_or_at_the_closest_approach() -> None:
+    env = make_env()
+    assert env.config.task.via_reach < env.config.task.via_radius
+    ahead = {"task": "goto", "goal": {"xy": [8.0, 2.5]}, "via": [{"xy": [6.0, 2.5]}]}
+    env.reset(seed=0, options={"start": [4.0, 2.5, 0.0], "mission": ahead})
+    # Straight at it: g^t holds until via_reach, not at the edge of the passing radius.
+    assert _passed_at(env, (6.0, 2.5), 60) <= env.config.task.via_reach
+    beside = {"task": "goto", "goal": {"xy": [8.0, 2.5]}, "via": [{"xy": [6.0, 2.9]}]}
+    env.reset(seed=0, options={"start": [4.0, 2.5, 0.0], "mission": beside})
+    # 0.4 m to the side: never within via_reach, so it moves on where it came closest.
+    assert _passed_at(env, (6.0, 2.9), 60) == pytest.approx(0.4, abs=0.03)
+    assert abs(env.robot.x - 6.0) < 0.1
+
+
+def test_via_reach_must_be_positive() -> None:
+    with pytest.raises(ValueError, match="via_reach must be > 0"):
+        make_env(task={"via_reach": 0.0})
+
+
 def test_via_point_with_unknown_field_is_an_error() -> None:
     with pytest.raises(ConstraintError, match="unknown field 'colour'"):
         via_from([{"name": "a", "xy": [1.0, 2.0], "colour": "red"}])

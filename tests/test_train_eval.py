@@ -80,7 +80,33 @@ def test_tiny_sac_run_writes_run_folder_and_resumes(tmp_path: Path) -> None:
     )
     assert resumed == run
     assert TrainConfig.load(run / "config.yaml").run_name == "t"  # the folder it continues
-    assert '"num_timesteps": 450' in (run / "meta.json").read_text()
+    meta = (run / "meta.json").read_text()
+    assert '"num_timesteps": 450' in meta
+    # The checkpoint's replay buffer came back with it.
+    assert ckpts[-1].name.replace("model_", "model_replay_buffer_").replace(".zip", ".pkl") in meta
+
+
+def test_fine_tune_starts_from_a_model_in_its_own_folder(tmp_path: Path) -> None:
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import SAC
+
+    cfg = tiny_run("sac.yaml", tmp_path, "base", 200, 1, 50, eval_every=0, checkpoint_every=200)
+    base = train(cfg, progress_bar=False)
+    ckpt = base / "checkpoints" / "model_200_steps.zip"
+    assert ckpt.with_name("model_replay_buffer_200_steps.pkl").is_file()
+    with pytest.raises(ConfigError, match="no such model file"):
+        train(replace(cfg, run_name="lost", init_from=str(tmp_path / "nope.zip")))
+    assert not (tmp_path / "lost").exists()  # refused before anything was written
+    tuned = train(
+        replace(cfg, run_name="tuned", init_from=str(ckpt), total_steps=100), progress_bar=False
+    )
+    assert tuned == tmp_path / "tuned"
+    assert '"num_timesteps": 100' in (tuned / "meta.json").read_text()  # its own steps
+    before, after = SAC.load(ckpt), SAC.load(tuned / "model.zip")
+    # It went on from the checkpoint's gradient updates, and learned from the first step
+    # (its buffer came with it), not after learning_starts.
+    assert after.learning_starts == 0
+    assert after._n_updates == before._n_updates + 100
 
 
 def test_cnn_extractor_builds_and_acts() -> None:

@@ -32,6 +32,8 @@ world:
   obstacle_gap: 0.6        # m kept free around each random obstacle
   start_goal_min_distance: 3.0  # m
   spawn_clearance: 0.15    # m beyond the robot radius at start and goal
+  detour_goals: 0.0        # share of random goals drawn as the longest way round
+  detour_candidates: 8     # goals a detour goal is picked from
 pedestrians:
   count: 4                 # random pedestrians per episode
   orca_fraction: 0.5       # share driven by ORCA; the rest by the Social Force Model
@@ -65,6 +67,7 @@ pedestrians:
     max_neighbors: 10
 task:
   via_radius: 0.5          # m at which a via point counts as passed
+  via_reach: 0.25          # m at which g^t moves on (or the closest approach within via_radius)
   follow_band: [0.8, 1.5]  # m behind the VIP
   follow_distance: 1.1
   follow_success_fraction: 0.6

@@ -85,19 +85,66 @@ def _value(dist: FloatArray, fr: float, fc: float) -> float:
 
 
 @njit(cache=True, nogil=True)
+def _step_down(dist: FloatArray, r: int, c: int) -> tuple[int, int]:
+    """The neighbour of (r, c) with the lowest field value; (r, c) itself at a minimum."""
+    h, w = dist.shape
+    best, br, bc = dist[r, c], r, c
+    for k in range(8):
+        nr, nc = r + _DR[k], c + _DC[k]
+        if 0 <= nr < h and 0 <= nc < w and dist[nr, nc] < best:
+            best, br, bc = dist[nr, nc], nr, nc
+    return br, bc
+
+
+@njit(cache=True, nogil=True)
 def _descend(dist: FloatArray, r: int, c: int, n: int) -> tuple[int, int]:
     """The cell reached by ``n`` steepest-descent steps from (r, c), stopping at a minimum."""
-    h, w = dist.shape
     for _ in range(n):
-        best, br, bc = dist[r, c], r, c
-        for k in range(8):
-            nr, nc = r + _DR[k], c + _DC[k]
-            if 0 <= nr < h and 0 <= nc < w and dist[nr, nc] < best:
-                best, br, bc = dist[nr, nc], nr, nc
+        br, bc = _step_down(dist, r, c)
         if br == r and bc == c:
             break
         r, c = br, bc
     return r, c
+
+
+@njit(cache=True, nogil=True)
+def _clear(gap: FloatArray, r0: float, c0: float, r1: float, c1: float, need: float) -> bool:
+    """Whether every point of the segment (r0, c0)-(r1, c1) (fractional cells) has at least
+    ``need`` m of ``gap`` (sampled every half cell)."""
+    h, w = gap.shape
+    n = max(1, int(math.ceil(2.0 * math.hypot(r1 - r0, c1 - c0))))
+    for i in range(n + 1):
+        t = i / n
+        r = min(max(int(r0 + t * (r1 - r0)), 0), h - 1)
+        c = min(max(int(c0 + t * (c1 - c0)), 0), w - 1)
+        if gap[r, c] < need:
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _descend_visible(
+    dist: FloatArray, gap: FloatArray, fr: float, fc: float, n: int, need: float
+) -> tuple[int, int]:
+    """Like :func:`_descend` from the robot at (fr, fc), but stopping before the first cell
+    that the straight line from the robot reaches with less than ``need`` m of gap (the
+    robot would cut the corner to it). At least one step is taken."""
+    h, w = dist.shape
+    r, c = min(max(int(fr), 0), h - 1), min(max(int(fc), 0), w - 1)
+    # A robot already closer than ``need`` to something may still move away from it.
+    need = min(need, gap[r, c])
+    seen_r, seen_c = -1, -1
+    for _ in range(n):
+        br, bc = _step_down(dist, r, c)
+        if br == r and bc == c:
+            break
+        r, c = br, bc
+        if seen_r >= 0 and not _clear(gap, fr, fc, r + 0.5, c + 0.5, need):
+            break
+        seen_r, seen_c = r, c
+    if seen_r < 0:
+        return r, c
+    return seen_r, seen_c
 
 
 def nearest_finite(cost: FloatArray, cell: tuple[int, int]) -> tuple[int, int]:
@@ -146,6 +193,9 @@ class Guidance:
         free = (~walls & (told == 0)).astype(np.uint8)
         free[0, :] = free[-1, :] = free[:, 0] = free[:, -1] = 0
         gap = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) * self.cell
+        self.gap = np.ascontiguousarray(gap, dtype=np.float64)
+        """Distance in m from each cell to the nearest wall or told constraint."""
+        self.robot_radius = robot_radius
         # Cheap in open space, dearer near things (paths keep to the middle of gaps),
         # dear inside the robot radius of a wall or in a constraint, impassable in a wall.
         cost = 1.0 + 2.0 * np.clip(1.0 - (gap - robot_radius) / 0.4, 0.0, 1.0)
@@ -188,8 +238,20 @@ class Guidance:
         fr, fc = self.to_cell(xy)
         return float(_value(self.dist, float(fr), float(fc))) * self.cell
 
-    def lookahead(self, xy: FloatArray, metres: float) -> FloatArray:
-        """The point (m) about ``metres`` down the field from ``xy``: the next subgoal."""
-        r, c = self._clamp(self.to_cell(xy))
-        r, c = _descend(self.dist, r, c, max(1, round(metres / self.cell)))
+    def lookahead(self, xy: FloatArray, metres: float, line_of_sight: bool = False) -> FloatArray:
+        """The point (m) about ``metres`` down the field from ``xy``: the next subgoal.
+
+        With ``line_of_sight`` it is the furthest point down the field, up to ``metres``,
+        that the robot can drive straight to with its radius clear of walls and told
+        constraints: round a wall end the subgoal stays short of the corner instead of
+        pointing across it."""
+        steps = max(1, round(metres / self.cell))
+        if line_of_sight:
+            fr, fc = self.to_cell(xy)
+            # The gap is measured between coarse cell centres: a cell's worth of margin keeps
+            # the true clearance at the robot radius or more.
+            need = self.robot_radius + self.cell
+            r, c = _descend_visible(self.dist, self.gap, float(fr), float(fc), steps, need)
+        else:
+            r, c = _descend(self.dist, *self._clamp(self.to_cell(xy)), steps)
         return np.array([(c + 0.5) * self.cell, self.height - (r + 0.5) * self.cell])

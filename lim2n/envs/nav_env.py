@@ -202,7 +202,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             if "goal" in options:
                 goal = _xy_option(options["goal"], "goal")
             else:
-                goal = self._sample_clear_of(given, clearance, "goal", near_to=start[:2])
+                goal = self._sample_goal(given, clearance, start[:2])
             mission = Mission("goto", goal=(float(goal[0]), float(goal[1])))
         if mission.goal is not None and mission.task != "follow":
             self._check_free(np.asarray(mission.goal), "goal")
@@ -250,6 +250,25 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             f"could not sample a {what} off the given constraints in 100 tries; give "
             f"reset option {what} explicitly"
         )
+
+    def _sample_goal(
+        self, regions: list[FloatArray], clearance: float, start: FloatArray
+    ) -> FloatArray:
+        """A random goal reachable from ``start``; with probability ``world.detour_goals``
+        the candidate with the longest detour (path length over straight distance)."""
+        cfg = self.config.world
+        if cfg.detour_goals <= 0.0 or self.np_random.random() >= cfg.detour_goals:
+            return self._sample_clear_of(regions, clearance, "goal", near_to=start)
+        candidates = [
+            self._sample_clear_of(regions, clearance, "goal", near_to=start)
+            for _ in range(cfg.detour_candidates)
+        ]
+        field = Guidance.for_world(self.world, (), self.robot.radius)
+        field.set_target(start)
+        # A goal the coarse field cannot route to (a gap it closes) is no detour to train.
+        detour = [field.distance(c) / max(math.dist(c, start), 1e-9) for c in candidates]
+        score = np.where(np.isfinite(detour), detour, -1.0)
+        return candidates[int(np.argmax(score))]
 
     def _sample_constraints(self) -> tuple[tuple[Constraint, ...], tuple[ViaPoint, ...]]:
         """Random potential obstacles, safety zones and via points for a training episode.

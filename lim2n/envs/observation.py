@@ -157,6 +157,9 @@ class PathObservation(ObservationType):
         """How far down the path the subgoal lies, m."""
         max_distance: float = 20.0
         """Path length in m that maps to 1.0."""
+        line_of_sight: bool = False
+        """Keep the subgoal where the robot can drive straight to it with its radius clear
+        (short of a wall end it is coming round), else the plain point down the path."""
 
         def __post_init__(self) -> None:
             if self.lookahead <= 0:
@@ -176,7 +179,7 @@ class PathObservation(ObservationType):
         x, y, theta = self.env.robot.pose
         guidance.set_target(self.env.target)
         here = np.array([x, y])
-        sx, sy = guidance.lookahead(here, self.params.lookahead)
+        sx, sy = guidance.lookahead(here, self.params.lookahead, self.params.line_of_sight)
         if math.hypot(sx - x, sy - y) < 1e-6:  # on the target's cell: aim at g^t itself
             sx, sy = self.env.target
         bearing = math.atan2(sy - y, sx - x) - theta

@@ -30,6 +30,11 @@ class TaskConfig:
 
     via_radius: float = 0.5
     """A via point counts as passed within this distance."""
+    via_reach: float = 0.25
+    """g^t moves on from a via point once the robot is this close to it, or inside
+    ``via_radius`` and no longer closing in (its closest approach there). Aiming closer than
+    the passing radius leaves room for a point the parser placed a little off the object.
+    A point with a smaller radius is reached at its radius."""
     follow_band: tuple[float, float] = (0.8, 1.5)
     """Robot–VIP centre distance that counts as following well."""
     follow_distance: float = 1.1
@@ -57,6 +62,8 @@ class TaskConfig:
             raise ValueError("need 0 < guide_near < guide_far")
         if not 0 < self.follow_success_fraction <= 1:
             raise ValueError("follow_success_fraction must be in (0, 1]")
+        if not self.via_reach > 0:
+            raise ValueError(f"via_reach must be > 0, got {self.via_reach}")
 
 
 class TaskMode:
@@ -70,6 +77,7 @@ class TaskMode:
         self.config = config
         self.via: tuple[ViaPoint, ...] = mission.via
         self.via_index = 0
+        self._via_last = math.inf  # robot's distance to the current via point last step
         self.vip_slot = -1
         if mission.vip is not None:
             try:
@@ -128,8 +136,14 @@ class TaskMode:
     def _advance_via(self) -> bool:
         if self.via_index < len(self.via):
             v = self.via[self.via_index]
-            if math.dist(self.env.robot.position, v.xy) <= v.radius:
+            d = math.dist(self.env.robot.position, v.xy)
+            # Within the passing radius, the closest approach also counts: a point beside a
+            # wall or in clutter may lie further off than via_reach from anywhere reachable.
+            closest = d <= v.radius and d > self._via_last - 0.005
+            self._via_last = d
+            if d <= min(self.config.via_reach, v.radius) or closest:
                 self.via_index += 1
+                self._via_last = math.inf
                 return True
         return False
 
@@ -239,6 +253,8 @@ class Guiding(TaskMode):
         self._switch()
         if self.leading:
             self._advance_via()
+        else:
+            self._via_last = math.inf  # closing in starts afresh when leading resumes
 
     def completed(self) -> bool:
         return (

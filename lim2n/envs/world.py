@@ -47,10 +47,19 @@ class WorldConfig:
     """Least straight-line distance in m between start and goal."""
     spawn_clearance: float = 0.15
     """Extra free space in m beyond the robot radius around start and goal."""
+    detour_goals: float = 0.0
+    """Share of random goals drawn as the longest detour: of ``detour_candidates`` reachable
+    goals, the one whose path from the start is longest against the straight line (round a
+    wall end, into a pocket). Most uniform goals are in plain sight; this trains the turns."""
+    detour_candidates: int = 8
 
     def __post_init__(self) -> None:
         if self.resolution <= 0:
             raise ValueError(f"resolution must be > 0 m, got {self.resolution}")
+        if not 0.0 <= self.detour_goals <= 1.0:
+            raise ValueError(f"detour_goals must be in [0, 1], got {self.detour_goals}")
+        if self.detour_candidates < 1:
+            raise ValueError(f"detour_candidates must be >= 1, got {self.detour_candidates}")
         for name in ("num_squares", "num_segments"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")

@@ -86,6 +86,10 @@ class TrainConfig:
     increasing); after the last, the env section as written. Only what episodes draw, the
     task, the reward and the episode length may change (see ``NavEnv.reconfigure``).
     Demonstrations and the held-out evaluation use the env section as written."""
+    init_from: str = ""
+    """A model ``.zip`` to start from (fine-tuning): its weights, its SAC settings (the
+    ``sac`` section is then unused) and the replay buffer saved beside it, if any. The run
+    gets its own folder and counts its own steps."""
     out_dir: str = "runs"
     run_name: str = ""
     """Run folder name under out_dir; empty: ``sac-<seed>-<timestamp>``."""
@@ -215,6 +219,16 @@ def collect_demonstrations(model: Any, cfg: TrainConfig, steps: int) -> dict[str
     }
 
 
+def replay_buffer_of(checkpoint: Path) -> Path:
+    """Where SB3's CheckpointCallback saved the replay buffer of ``checkpoint``
+    (``model_N_steps.zip`` -> ``model_replay_buffer_N_steps.pkl``)."""
+    prefix, sep, rest = checkpoint.stem.rpartition("_")
+    prefix, sep, steps = prefix.rpartition("_")
+    if sep and rest == "steps" and steps.isdigit():
+        return checkpoint.with_name(f"{prefix}_replay_buffer_{steps}_steps.pkl")
+    return checkpoint.with_suffix(".replay_buffer.pkl")  # not a checkpoint: none saved
+
+
 def train(
     cfg: TrainConfig,
     resume: str | Path | None = None,
@@ -235,6 +249,9 @@ def train(
     from lim2n.policies.callbacks import Curriculum, EpisodeStatsCallback, PeriodicEval
 
     torch.set_num_threads(cfg.torch_threads)
+    start = Path(resume) if resume is not None else Path(cfg.init_from) if cfg.init_from else None
+    if resume is None and start is not None and not start.is_file():
+        raise ConfigError(f"init_from {start}: no such model file; train it first")
     if resume is not None:
         resume = Path(resume)
         if not resume.is_file():
@@ -252,11 +269,18 @@ def train(
     with (run_dir / "command.txt").open("a") as fh:
         fh.write(" ".join(sys.argv) + "\n")
     env = make_vec_env(cfg)
-    if resume is not None:
-        model = sb3.SAC.load(resume, env=env, tensorboard_log=str(run_dir / "tb"))
-        replay = resume.with_name(resume.stem.replace("model", "replay_buffer") + ".pkl")
+    loaded: dict[str, Any] = {}
+    if start is not None:
+        model = sb3.SAC.load(start, env=env, tensorboard_log=str(run_dir / "tb"))
+        replay = replay_buffer_of(start)
+        loaded = {"started_from": str(start), "replay_buffer": None}
         if replay.is_file():
             model.load_replay_buffer(replay)
+            loaded["replay_buffer"] = str(replay)
+            if resume is None:
+                # A fine-tune counts its own steps; its buffer is full, so it learns at once
+                # rather than first acting at random for learning_starts steps.
+                model.learning_starts = 0
     else:
         s = cfg.sac
         model = sb3.SAC(
@@ -299,7 +323,8 @@ def train(
             )
         )
     t0 = time.time()
-    remaining = max(0, cfg.total_steps - model.num_timesteps)
+    # A resumed run goes on to total_steps; a fresh one or a fine-tune counts from 0.
+    remaining = max(0, cfg.total_steps - model.num_timesteps) if resume else cfg.total_steps
     model.learn(
         total_timesteps=remaining,
         callback=CallbackList([*own, *callbacks]),
@@ -314,6 +339,7 @@ def train(
         "seed": cfg.seed,
         "num_timesteps": int(model.num_timesteps),
         "wall_time_s": round(time.time() - t0, 1),
+        **loaded,
         **demos,
     }
     (run_dir / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
