@@ -124,13 +124,11 @@ def _clear(gap: FloatArray, r0: float, c0: float, r1: float, c1: float, need: fl
 
 @njit(cache=True, nogil=True)
 def _descend_visible(
-    dist: FloatArray, gap: FloatArray, fr: float, fc: float, n: int, need: float
+    dist: FloatArray, gap: FloatArray, r: int, c: int, fr: float, fc: float, n: int, need: float
 ) -> tuple[int, int]:
-    """Like :func:`_descend` from the robot at (fr, fc), but stopping before the first cell
-    that the straight line from the robot reaches with less than ``need`` m of gap (the
-    robot would cut the corner to it). At least one step is taken."""
-    h, w = dist.shape
-    r, c = min(max(int(fr), 0), h - 1), min(max(int(fc), 0), w - 1)
+    """Like :func:`_descend` from (r, c), the cell of the robot at (fr, fc), but stopping
+    before the first cell that the straight line from the robot reaches with less than
+    ``need`` m of gap (the robot would cut the corner to it). At least one step is taken."""
     # A robot already closer than ``need`` to something may still move away from it.
     need = min(need, gap[r, c])
     seen_r, seen_c = -1, -1
@@ -246,12 +244,14 @@ class Guidance:
         constraints: round a wall end the subgoal stays short of the corner instead of
         pointing across it."""
         steps = max(1, round(metres / self.cell))
+        rc = self.to_cell(xy)
+        r, c = self._clamp(rc)
         if line_of_sight:
-            fr, fc = self.to_cell(xy)
             # The gap is measured between coarse cell centres: a cell's worth of margin keeps
             # the true clearance at the robot radius or more.
             need = self.robot_radius + self.cell
-            r, c = _descend_visible(self.dist, self.gap, float(fr), float(fc), steps, need)
+            fr, fc = float(rc[0]), float(rc[1])
+            r, c = _descend_visible(self.dist, self.gap, r, c, fr, fc, steps, need)
         else:
-            r, c = _descend(self.dist, *self._clamp(self.to_cell(xy)), steps)
+            r, c = _descend(self.dist, r, c, steps)
         return np.array([(c + 0.5) * self.cell, self.height - (r + 0.5) * self.cell])

@@ -249,13 +249,15 @@ def train(
     from lim2n.policies.callbacks import Curriculum, EpisodeStatsCallback, PeriodicEval
 
     torch.set_num_threads(cfg.torch_threads)
-    start = Path(resume) if resume is not None else Path(cfg.init_from) if cfg.init_from else None
-    if resume is None and start is not None and not start.is_file():
+    # The model to load: the checkpoint a resumed run continues, or the one a fine-tune
+    # starts from; checked before anything is written.
+    resume = Path(resume) if resume is not None else None
+    start = resume or (Path(cfg.init_from) if cfg.init_from else None)
+    if start is not None and not start.is_file():
+        if resume is not None:
+            raise ConfigError(f"--resume {resume}: no such checkpoint file")
         raise ConfigError(f"init_from {start}: no such model file; train it first")
     if resume is not None:
-        resume = Path(resume)
-        if not resume.is_file():
-            raise ConfigError(f"--resume {resume}: no such checkpoint file")
         run_dir = resume.parent.parent if resume.parent.name == "checkpoints" else resume.parent
         # The resolved config names the folder it continues, whatever the command line said.
         cfg = replace(cfg, out_dir=str(run_dir.parent), run_name=run_dir.name)
