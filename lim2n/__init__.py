@@ -11,6 +11,6 @@ __version__ = "0.1.0"
 if "lim2n/Nav-v0" not in registry:
     register(id="lim2n/Nav-v0", entry_point="lim2n.envs.nav_env:NavEnv")
 if "lim2n/Benchmark-v0" not in registry:
-    register(id="lim2n/Benchmark-v0", entry_point="lim2n.envs.benchmark:BenchmarkEnv")
+    register(id="lim2n/Benchmark-v0", entry_point="lim2n.envs.scenarios:BenchmarkEnv")
 
 __all__ = ["__version__"]

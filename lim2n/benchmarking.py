@@ -28,9 +28,9 @@ import numpy as np
 
 import lim2n  # noqa: F401  (registers the envs)
 from lim2n.config import ConfigError, load_config, with_overrides
-from lim2n.envs.benchmark import BenchmarkTest, Scenario
 from lim2n.envs.config import EnvConfig
 from lim2n.envs.constraints import Constraint, Mission
+from lim2n.envs.scenarios import BenchmarkTest, Scenario
 from lim2n.evaluation import apply_settings, run_episode, summarise
 
 METHODS = ("lim2n", "rl_without_ci", "planner_with_ci")

@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env
 
 import lim2n  # noqa: F401
 from lim2n.config import ConfigError
-from lim2n.envs.benchmark import Scenario, builtin_scenarios
+from lim2n.envs.scenarios import Scenario, builtin_scenarios
 
 ROOT = Path(__file__).parent.parent
 TEST_IDS = ["1", "2", "3", "4", "5", "6", "follow", "guide"]

@@ -9,7 +9,7 @@ import pytest
 
 from lim2n.benchmarking import EvalConfig, run_benchmark, summarise_runs, told_options, write_report
 from lim2n.config import ConfigError
-from lim2n.envs.benchmark import Scenario
+from lim2n.envs.scenarios import Scenario
 
 ROOT = Path(__file__).parent.parent
 RATES = ("success_rate", "alpha", "beta", "gamma", "collision", "timeout")

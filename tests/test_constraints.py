@@ -13,14 +13,13 @@ from lim2n.envs.constraints import (
     ConstraintError,
     Mission,
     PotentialObstacle,
-    RegionSet,
     SafetyZone,
     constraint_from_dict,
     constraints_from,
     mission_from,
     vertices,
 )
-from lim2n.envs.nav_env import merge_scan
+from lim2n.envs.merged_scan import RegionSet, merge_scan
 
 AHEAD = 180  # beam straight ahead (360 beams, beam 0 behind)
 FORWARD = np.array([1.0, 0.0])  # full speed, no turn

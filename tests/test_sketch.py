@@ -89,7 +89,7 @@ def test_lead_in_and_overshoot_without_a_crossing_are_trimmed() -> None:
 
 
 def test_benchmark_test_6_puddle_loop() -> None:
-    from lim2n.envs.benchmark import Scenario
+    from lim2n.envs.scenarios import Scenario
 
     test = Scenario.load("static").test(6)
     result = interpret(test.sketch, MAP)

@@ -30,7 +30,6 @@ import shapely
 from shapely.geometry import Polygon
 
 from lim2n.config import check_keys
-from lim2n.envs.static_map import polygon_segments
 from lim2n.envs.types import FloatArray
 
 TaskName = Literal["goto", "follow", "guide"]
@@ -301,28 +300,6 @@ def mission_from(data: Any, where: str = "mission", via_radius: float = 0.5) -> 
         )
     except ConstraintError as exc:
         raise ConstraintError(f"{where}: {exc}") from exc
-
-
-@dataclass
-class RegionSet:
-    """Constraint regions ready for the compiled caster and the failure checks."""
-
-    names: list[str]
-    polygons: list[FloatArray]
-    """Corner arrays (k, 2) of each region."""
-    segments: FloatArray
-    """All region edges (m, 4), for ray casting."""
-
-    @classmethod
-    def of(cls, constraints: tuple[Constraint, ...]) -> RegionSet:
-        """The regions of ``constraints`` (a safety zone's region is its buffered footprint)."""
-        polys = [vertices(c.region) for c in constraints]
-        segs = (
-            np.ascontiguousarray(np.concatenate([polygon_segments(p) for p in polys]))
-            if polys
-            else np.zeros((0, 4))
-        )
-        return cls([c.name for c in constraints], polys, segs)
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,6 @@ from lim2n.envs.constraints import (
     Constraint,
     Mission,
     PotentialObstacle,
-    RegionSet,
     SafetyZone,
     ViaPoint,
     constraints_from,
@@ -28,6 +27,7 @@ from lim2n.envs.constraints import (
 from lim2n.envs.geometry import point_polygon_distance, point_segments_distance
 from lim2n.envs.guidance import Guidance
 from lim2n.envs.lidar import Lidar
+from lim2n.envs.merged_scan import RegionSet, merge_scan
 from lim2n.envs.observation import build_observation
 from lim2n.envs.pedestrians import Crowd, PedestrianSpec
 from lim2n.envs.robot import make_robot
@@ -607,23 +607,6 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         state = self.__dict__.copy()
         state["_renderer"] = None  # a cache of images; rebuilt on the next render()
         return state
-
-
-def merge_scan(
-    real_scan: FloatArray,
-    pose: tuple[float, float, float],
-    virtual_segments: FloatArray,
-    lidar: Lidar,
-) -> FloatArray:
-    """The merged laser scan: the element-wise minimum of ``real_scan`` and a noise-free cast
-    of the same lidar against ``virtual_segments`` (the told constraints' outlines).
-
-    Works the same on a real robot's scan (``lim2n.hw``) as on a simulated one.
-    """
-    if virtual_segments.shape[0] == 0:
-        return real_scan
-    virtual = lidar.scan(pose, virtual_segments)
-    return np.minimum(real_scan, virtual)
 
 
 def _pinned_points(options: dict[str, Any]) -> FloatArray:

@@ -2,8 +2,8 @@
 
 :class:`NavEnvAdapter` stands in for :class:`~lim2n.envs.nav_env.NavEnv` towards the code
 that turns a state into an observation, so the real robot reuses that code instead of a copy:
-the observation types of :mod:`lim2n.envs.observation`, :func:`~lim2n.envs.nav_env.merge_scan`
-with the told constraints (:class:`~lim2n.envs.constraints.RegionSet`) as virtual obstacles,
+the observation types of :mod:`lim2n.envs.observation`, :func:`~lim2n.envs.merged_scan.merge_scan`
+with the told constraints (:class:`~lim2n.envs.merged_scan.RegionSet`) as virtual obstacles,
 and Task Mode Processing (:data:`~lim2n.envs.tasks.TASK_MODES`) for the goal g^t.
 
 Frames. The mission and the constraints are in the ``map`` frame, odometry in ``odom``; the
@@ -39,13 +39,12 @@ from lim2n.envs.config import EnvConfig
 from lim2n.envs.constraints import (
     Constraint,
     Mission,
-    RegionSet,
     constraints_from,
     mission_from,
 )
 from lim2n.envs.guidance import Guidance
 from lim2n.envs.lidar import Lidar, LidarConfig
-from lim2n.envs.nav_env import merge_scan
+from lim2n.envs.merged_scan import RegionSet, merge_scan
 from lim2n.envs.observation import build_observation
 from lim2n.envs.robot import make_robot
 from lim2n.envs.tasks import TASK_MODES, TaskMode

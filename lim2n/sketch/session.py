@@ -109,7 +109,7 @@ class Choice:
 def choices(free_map: str = "apartment") -> tuple[Choice, ...]:
     """The picker: every test of every built-in scenario (Static first), then a free run on
     ``free_map``."""
-    from lim2n.envs.benchmark import Scenario, builtin_scenarios
+    from lim2n.envs.scenarios import Scenario, builtin_scenarios
 
     out = []
     for name in sorted(builtin_scenarios(), key=lambda n: (n != "static", n)):
@@ -357,7 +357,7 @@ def make_env(c: Choice, spec: PolicySpec) -> Any:
     """The env of one picker entry: the benchmark test, or the bare map for a free run."""
     base = spec.env_config()
     if c.scenario is not None:
-        from lim2n.envs.benchmark import BenchmarkEnv
+        from lim2n.envs.scenarios import BenchmarkEnv
 
         return BenchmarkEnv(scenario=c.scenario, test=c.test or "1", config=base)
     from lim2n.envs.nav_env import NavEnv

@@ -29,7 +29,7 @@ from lim2n.envs.constraints import (
 )
 from lim2n.envs.nav_env import NavEnv
 
-SCENARIOS_DIR = Path(__file__).parent / "scenarios"
+SCENARIOS_DIR = Path(__file__).with_suffix("")
 
 
 @dataclass(frozen=True)
