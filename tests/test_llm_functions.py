@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from lim2n.envs.static_map import MapError, StaticMap
 from lim2n.envs.world import World, WorldConfig
 from lim2n.llm import parse_instruction
 from lim2n.llm.functions import FunctionError, FunctionLibrary
+from lim2n.llm.interpreter import ConstraintSpec, PlanSpec, interpret
 from lim2n.llm.semantic_map import SemanticMap, singular, words
 
 APARTMENT = SemanticMap.load("apartment")
@@ -162,3 +164,68 @@ def test_ambiguous_reference_asks_naming_candidates(two_tables: Path) -> None:
     assert plan["clarify"] is None and plan["goal"]["name"] == "coffee_table"
     assert plan["constraints"][0]["kind"] == "potential_obstacle"
     assert parse_instruction("follow Sam", two_tables)["vip"] == 7
+
+
+def test_interpreter_builds_safety_zones_with_expand_location() -> None:
+    """The safety zones of a plan come from the paper's ``expand_location(name, r)``; the
+    plan JSON keeps the footprint, with the margin beside it."""
+    lib = FunctionLibrary(APARTMENT)
+    spec = PlanSpec(
+        goal="fridge",
+        constraints=[
+            ConstraintSpec("glass_cabinet", 0.5),
+            ConstraintSpec("box"),
+            ConstraintSpec("rug"),
+        ],
+    )
+    with mock.patch.object(
+        FunctionLibrary,
+        "expand_location",
+        autospec=True,
+        side_effect=FunctionLibrary.expand_location,
+    ) as spy:
+        plan = interpret(spec, lib)
+    assert spy.call_args_list == [mock.call(lib, "glass_cabinet", 0.5), mock.call(lib, "box", 0.3)]
+    zone = plan["constraints"][0]
+    assert zone == {
+        "kind": "safety_zone",
+        "name": "glass_cabinet",
+        "margin": 0.5,
+        "polygon": [[9.47, 2.0], [9.97, 2.0], [9.97, 3.2], [9.47, 3.2]],
+    }
+    assert plan["constraints"][2]["kind"] == "potential_obstacle"  # the carpet: no zone
+    # A zone the env would grow differently from expand_location is never handed out.
+    with (
+        mock.patch.object(FunctionLibrary, "expand_location", return_value=Point(0, 0).buffer(1)),
+        pytest.raises(AssertionError, match="expand_location"),
+    ):
+        lib.safety_zone("box", 0.3)
+
+
+def test_a_missing_goal_asks_and_keeps_the_rest_of_the_plan() -> None:
+    plan = parse_instruction("pass the bookshelf and keep clear of the box", "apartment")
+    assert plan["clarify"].startswith("Where should I go after the bookshelf?")
+    assert plan["goal"] == {"name": None, "xy": None}
+    assert [v["name"] for v in plan["via"]] == ["bookshelf"]
+    assert [c["name"] for c in plan["constraints"]] == ["box"]
+
+
+def test_only_the_where_questions_are_answered_by_a_goal() -> None:
+    from lim2n.llm import clarify
+
+    smap = SemanticMap.load("apartment")
+    for question in (
+        clarify.where_to_go(smap),
+        clarify.where_after(smap, "bookshelf"),
+        clarify.where_to_guide(smap, 1),
+        clarify.where_to_guide(smap, None),
+    ):
+        assert clarify.asks_for_goal(question), question
+    for question in (
+        clarify.who_question(smap, "follow"),
+        clarify.go_and_avoid(smap, "box"),
+        clarify.not_on_map(smap, "piano"),
+        clarify.margin_too_large(smap, "box", 5.0, 2.0),
+        clarify.which_destination(smap, "sofa", "armchair"),
+    ):
+        assert not clarify.asks_for_goal(question), question

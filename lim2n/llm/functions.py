@@ -72,10 +72,21 @@ class FunctionLibrary:
         )
 
     def safety_zone(self, name: str, r: float) -> SafetyZone:
-        """A safety zone: the footprint and the margin ``r`` m to keep from it."""
+        """The safety zone ``expand_location(name, r)``, as the footprint and the margin ``r``.
+
+        The plan JSON carries the footprint and the margin, and the env grows the footprint
+        again from them; the zone is built by :meth:`expand_location` (which also rejects a
+        bad ``r``) and must be the one the env will grow, or the plan would mean another zone.
+        """
         from lim2n.envs.constraints import SafetyZone
 
-        return SafetyZone(name=self._canonical(name), footprint=self.footprint(name), margin=r)
+        region = self.expand_location(name, r)
+        zone = SafetyZone(name=self._canonical(name), footprint=self.footprint(name), margin=r)
+        if not zone.region.equals(region):
+            raise AssertionError(
+                f"safety zone {zone.name!r}: the env's region is not expand_location's"
+            )
+        return zone
 
     def via_point(self, name: str, radius: float = 0.5) -> ViaPoint:
         """A via point on the object's free side (see :meth:`approach_point`)."""

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from lim2n.llm import clarify
 from lim2n.llm.functions import FunctionError, FunctionLibrary
 from lim2n.llm.semantic_map import SemanticMap
 
@@ -61,22 +62,6 @@ def empty_plan(
     }
 
 
-def places(smap: SemanticMap) -> str:
-    """The map's objects as a list for a question ("fridge, kitchen counter, ...")."""
-    return ", ".join(smap.spoken_name(n) for n in smap.object_names)
-
-
-def people_list(smap: SemanticMap) -> str:
-    """The map's people for a question ("Robin (VIP 1), Alex (VIP 2)")."""
-    return ", ".join(f"{p.name} (VIP {p.id})" for p in smap.people)
-
-
-def who_question(smap: SemanticMap, verb: str) -> str:
-    """Ask which person to follow or guide, naming the candidates."""
-    known = people_list(smap)
-    return f"Whom should I {verb}? Give a VIP number" + (f" or a name: {known}." if known else ".")
-
-
 def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
     """The DESIGN.md plan JSON for ``spec``; ``clarify`` is set where it cannot be run."""
     smap = lib.smap
@@ -90,28 +75,13 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
 
     for name in [spec.goal, *spec.via, *(c.object for c in spec.constraints)]:
         if name is not None and _find(smap, name) is None:
-            return ask(
-                f"There is no {name!r} on the map. Which of these do you mean: {places(smap)}?"
-            )
+            return ask(clarify.not_on_map(smap, name))
     if len(spec.via) > MAX_ITEMS or len(spec.constraints) > MAX_ITEMS:
-        return ask(f"That is more than {MAX_ITEMS} places or constraints; please split it up.")
+        return ask(clarify.too_many(MAX_ITEMS))
     if spec.vip is not None and not (0 <= spec.vip < 10_000):
-        return ask(f"{spec.vip} is not a valid VIP number. {who_question(smap, spec.task)}")
+        return ask(clarify.invalid_vip(smap, spec.vip, spec.task))
     if spec.task in ("follow", "guide") and spec.vip is None:
-        return ask(who_question(smap, spec.task))
-    if spec.task in ("goto", "guide") and spec.goal is None:
-        whom = ""
-        if spec.task == "guide" and spec.vip is not None:
-            person = smap.person_by_id(spec.vip)
-            whom = f" {person.name} (VIP {spec.vip})" if person else f" VIP {spec.vip}"
-        if spec.task == "guide":
-            return ask(f"Where should I guide{whom} to? Places on the map: {places(smap)}.")
-        if spec.via:
-            return ask(
-                f"Where should I go after {_say(smap, spec.via[-1])}? "
-                f"Places on the map: {places(smap)}."
-            )
-        return ask(f"Where should I go? Places on the map: {places(smap)}.")
+        return ask(clarify.who_question(smap, spec.task))
 
     goal = _canon(smap, spec.goal) if spec.goal else None
     via = [_canon(smap, v) for v in spec.via]
@@ -120,10 +90,7 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
         avoided.setdefault(_canon(smap, c.object), c)
     for name in ([goal] if goal else []) + via:
         if name in avoided:
-            return ask(
-                f"You asked me both to go to the {smap.spoken_name(name)} and to keep away "
-                "from it. Which one should I do?"
-            )
+            return ask(clarify.go_and_avoid(smap, name))
 
     try:
         if goal is not None and spec.task != "follow":
@@ -134,10 +101,7 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
         for name, c in avoided.items():
             margin = c.margin
             if margin is not None and not (math.isfinite(margin) and 0 <= margin <= MAX_MARGIN):
-                return ask(
-                    f"{margin:g} m from the {smap.spoken_name(name)} is more than I can keep "
-                    f"(at most {MAX_MARGIN:g} m). How far should I stay away?"
-                )
+                return ask(clarify.margin_too_large(smap, name, margin, MAX_MARGIN))
             kind = c.kind or (
                 "safety_zone" if smap.object(name).laser_visible else "potential_obstacle"
             )
@@ -147,8 +111,16 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
                 r = DEFAULT_SAFETY_MARGIN if margin is None else margin
                 constraints.append(lib.safety_zone(name, r).to_dict())
     except FunctionError as exc:
-        return ask(f"{exc}. Where else should I go?")
+        return ask(clarify.elsewhere(exc))
     plan["constraints"] = constraints
+    if spec.task in ("goto", "guide") and spec.goal is None:
+        # The rest of the plan is kept: a goal clicked or traced on the map answers this
+        # question (lim2n.plan.fuse), and the constraints and via points still hold.
+        if spec.task == "guide":
+            return ask(clarify.where_to_guide(smap, spec.vip))
+        if spec.via:
+            return ask(clarify.where_after(smap, _canon(smap, spec.via[-1])))
+        return ask(clarify.where_to_go(smap))
     return plan
 
 
@@ -163,10 +135,6 @@ def _canon(smap: SemanticMap, name: str) -> str:
     found = _find(smap, name)
     assert found is not None  # checked in interpret before
     return found
-
-
-def _say(smap: SemanticMap, name: str) -> str:
-    return "the " + smap.spoken_name(_canon(smap, name))
 
 
 def _dedupe(via: list[str], goal: str | None) -> list[str]:

@@ -25,7 +25,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Literal
 
-from lim2n.llm.interpreter import MAX_MARGIN, PlanSpec, places
+from lim2n.llm import clarify
+from lim2n.llm.interpreter import MAX_MARGIN, PlanSpec
 from lim2n.llm.semantic_map import SemanticMap
 
 Dialect = Literal["openai", "llama.cpp", "ollama", "none"]
@@ -170,10 +171,7 @@ class OpenAIBackend:
             return spec
         if unknown2 or unknown:
             name = (unknown2 or unknown)[0]
-            return PlanSpec(
-                clarify=f"There is no {name!r} on the map. Which of these do you mean: "
-                f"{places(self.smap)}?"
-            )
+            return PlanSpec(clarify=clarify.not_on_map(self.smap, name))
         raise LLMError(
             f"the model {self.config.model!r} gave no valid plan after one repair round: {error2}"
         )

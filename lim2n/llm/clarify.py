@@ -1,0 +1,152 @@
+"""Every clarification question the language layer asks, worded from the semantic map.
+
+The rules backend, the interpreter and the openai backend all ask through these
+functions, so a question reads the same whichever found the problem, and each one names
+the candidates the user can answer with (the map's places or people).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from lim2n.llm.semantic_map import SemanticMap
+from lim2n.llm.words import Role
+
+# -- the candidates --------------------------------------------------------------------
+
+
+def places(smap: SemanticMap) -> str:
+    """The map's objects as a list for a question ("fridge, kitchen counter, ...")."""
+    return ", ".join(smap.spoken_name(n) for n in smap.object_names)
+
+
+def people_list(smap: SemanticMap) -> str:
+    """The map's people for a question ("Robin (VIP 1), Alex (VIP 2)")."""
+    return ", ".join(f"{p.name} (VIP {p.id})" for p in smap.people)
+
+
+def person(smap: SemanticMap, vip: int) -> str:
+    """A person by id, with the name where the map has one ("Robin (VIP 1)", "VIP 5")."""
+    p = smap.person_by_id(vip)
+    return f"{p.name} (VIP {vip})" if p else f"VIP {vip}"
+
+
+# -- who -------------------------------------------------------------------------------
+
+
+def who_question(smap: SemanticMap, verb: str) -> str:
+    """Ask which person to follow or guide, naming the candidates."""
+    known = people_list(smap)
+    return f"Whom should I {verb}? Give a VIP number" + (f" or a name: {known}." if known else ".")
+
+
+def unknown_person(smap: SemanticMap, name: str, verb: str) -> str:
+    """A person the map does not know was named ("follow Sam")."""
+    return f"I don't know {name!r}. {who_question(smap, verb)}"
+
+
+def invalid_vip(smap: SemanticMap, vip: int, verb: str) -> str:
+    """The VIP number is out of range."""
+    return f"{vip} is not a valid VIP number. {who_question(smap, verb)}"
+
+
+def which_person(smap: SemanticMap, vips: Iterable[int]) -> str:
+    """Several people were named where one is needed."""
+    names = " or ".join(person(smap, v) for v in vips)
+    return f"Which person do you mean: {names}?"
+
+
+def what_to_do_with(smap: SemanticMap, who: str) -> str:
+    """A person was named with neither a task nor a destination."""
+    return (
+        f"What should I do with {who}: follow them, or guide them somewhere? "
+        f"Places on the map: {places(smap)}."
+    )
+
+
+# -- where -----------------------------------------------------------------------------
+
+
+def not_on_map(smap: SemanticMap, name: str) -> str:
+    """A plan names an object the map does not have."""
+    return f"There is no {name!r} on the map. Which of these do you mean: {places(smap)}?"
+
+
+def unknown_reference(smap: SemanticMap, phrase: str, role: Role) -> str:
+    """The instruction refers to a thing not on the map, asked for in the role it had."""
+    what = {
+        "avoid": "Which object should I keep away from",
+        "via": "Which place should I pass",
+        "soft_via": "Which place should I stop at",
+    }.get(role, "Where should I go")
+    return f"I can't find the {phrase} on the map. {what}: {places(smap)}?"
+
+
+def which_object(smap: SemanticMap, said: str, objects: Iterable[str]) -> str:
+    """A reference fits several objects ("the table" with two tables)."""
+    options = " or ".join(f"the {smap.spoken_name(o)}" for o in objects)
+    return f"Which {said} do you mean: {options}?"
+
+
+def which_destination(smap: SemanticMap, a: str, b: str) -> str:
+    """The user gave alternatives ("the sofa or the armchair")."""
+    return f"Should I go to the {smap.spoken_name(a)} or to the {smap.spoken_name(b)}?"
+
+
+def where_to_go(smap: SemanticMap) -> str:
+    """No destination at all."""
+    return f"Where should I go? Places on the map: {places(smap)}."
+
+
+def where_after(smap: SemanticMap, last_via: str) -> str:
+    """Via points but no goal; ``last_via`` is the canonical name of the last one."""
+    return (
+        f"Where should I go after the {smap.spoken_name(last_via)}? "
+        f"Places on the map: {places(smap)}."
+    )
+
+
+def where_to_guide(smap: SemanticMap, vip: int | None) -> str:
+    """A guide task without a destination."""
+    whom = f" {person(smap, vip)}" if vip is not None else ""
+    return f"Where should I guide{whom} to? Places on the map: {places(smap)}."
+
+
+GOAL_QUESTIONS = ("Where should I go?", "Where should I go after ", "Where should I guide")
+"""How the questions that a goal answers begin (:func:`where_to_go`, :func:`where_after`,
+:func:`where_to_guide`)."""
+
+
+def asks_for_goal(question: str) -> bool:
+    """Whether ``question`` asks only for the goal, so that a click on the map or a traced
+    route answers it (:func:`lim2n.plan.fuse`); "whom should I follow?" is not such a one."""
+    return question.startswith(GOAL_QUESTIONS)
+
+
+def elsewhere(reason: object) -> str:
+    """The function library cannot carry out the plan (no free spot by an object)."""
+    return f"{reason}. Where else should I go?"
+
+
+# -- contradictions and limits ---------------------------------------------------------
+
+
+def go_and_avoid(smap: SemanticMap, name: str) -> str:
+    """One object is both a destination and a place to keep away from."""
+    return (
+        f"You asked me both to go to the {smap.spoken_name(name)} and to keep away "
+        "from it. Which one should I do?"
+    )
+
+
+def margin_too_large(smap: SemanticMap, name: str, margin: float, limit: float) -> str:
+    """The margin is out of range (``limit`` is the largest one allowed)."""
+    return (
+        f"{margin:g} m from the {smap.spoken_name(name)} is more than I can keep "
+        f"(at most {limit:g} m). How far should I stay away?"
+    )
+
+
+def too_many(limit: int) -> str:
+    """More via points or constraints than a plan may hold."""
+    return f"That is more than {limit} places or constraints; please split it up."

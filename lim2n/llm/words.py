@@ -1,0 +1,256 @@
+"""The rules parser's vocabulary: word lists, cue phrases and the patterns that normalise text.
+
+Everything the parser (:mod:`lim2n.llm.rules`) knows about English lives here, so a new
+phrasing is usually a new entry in a table, not new parser code. Words are compared after
+:func:`~lim2n.llm.semantic_map.singular`, so the tables list each word in one form.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+from typing import Literal
+
+from lim2n.llm.semantic_map import singular
+
+TokKind = Literal["word", "num", "dist", "vip", "obj", "person", "punct"]
+"""A token: a word, a number, a distance (m), a VIP id, a map object, a named person or a
+separator."""
+CueKind = Literal[
+    "goal", "via", "soft_via", "avoid", "contact", "neg", "first", "then",
+    "follow", "guide", "along", "take", "order", "wide", "or",
+]  # fmt: skip
+"""What a cue phrase says. ``order``: "before" opening a clause, which then happens after
+the next one; ``wide``: "well", "a safe" (a wide margin); ``or``: alternatives."""
+Role = Literal["goal", "via", "soft_via", "avoid", "negdest"]
+"""The part a mentioned object plays; ``negdest`` is a destination the user ruled out."""
+PersonVerb = Literal["follow", "guide", "along"]
+"""Cues that choose the task when a person is named."""
+Verb = Literal["follow", "guide", "along", "take"]
+"""Verbs that wait for the person after them ("take" chooses no task: "take me to")."""
+
+PERSON_VERBS: tuple[PersonVerb, ...] = ("follow", "guide", "along")
+ROLE_CUES: frozenset[CueKind] = frozenset(
+    {"goal", "via", "soft_via", "avoid", "contact", "follow", "guide", "along"}
+)
+"""Cues that give the clause's mentions a role of their own (so they inherit none)."""
+
+
+def _folded(words: Iterable[str]) -> frozenset[str]:
+    """The words and their singulars, as instruction words are folded before lookup."""
+    given = set(words)
+    return frozenset(given | {singular(w) for w in given})
+
+
+# -- normalisation ---------------------------------------------------------------------
+
+_CONTRACTIONS = [
+    (r"\bdon'?t\b", "do not"),
+    (r"\bdoesn'?t\b", "does not"),
+    (r"\bdidn'?t\b", "did not"),
+    (r"\bwon'?t\b", "will not"),
+    (r"\bcan'?t\b", "can not"),
+    (r"\bcannot\b", "can not"),
+    (r"\bshouldn'?t\b", "should not"),
+    (r"\bmustn'?t\b", "must not"),
+    (r"\bisn'?t\b", "is not"),
+    (r"\baren'?t\b", "are not"),
+    (r"\blet'?s\b", "let us"),
+    (r"'s\b", ""),
+    (r"\bt\.?\s?v\.?(?=\s|$|[,;!?])", "tv"),
+    (r"\bv\.i\.p\.?", "vip"),
+]
+CONTRACTIONS_RE = [(re.compile(p), r) for p, r in _CONTRACTIONS]
+
+UNITS = {
+    "mm": 0.001, "millimeter": 0.001, "millimetre": 0.001,
+    "cm": 0.01, "centimeter": 0.01, "centimetre": 0.01, "cms": 0.01,
+    "m": 1.0, "meter": 1.0, "metre": 1.0, "mtr": 1.0, "mt": 1.0,
+    "ft": 0.3048, "foot": 0.3048, "feet": 0.3048,
+    "in": 0.0254, "inch": 0.0254, "inches": 0.0254,
+    "yard": 0.9144, "yd": 0.9144,
+    "step": 0.5, "pace": 0.75,
+}  # fmt: skip
+UNIT_RE = (
+    r"(?:mm|millimet(?:er|re)s?|cms?|centimet(?:er|re)s?|mtrs?|mts?|m|met(?:er|re)s?|ft|foot|"
+    r"feet|inch(?:es)?|in|yards?|yds?|steps?|paces?)"
+)
+ONES = {
+    "zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7,
+    "eight": 8, "nine": 9, "ten": 10, "eleven": 11, "twelve": 12, "thirteen": 13,
+    "fourteen": 14, "fifteen": 15, "sixteen": 16, "seventeen": 17, "eighteen": 18,
+    "nineteen": 19,
+}  # fmt: skip
+TENS = {
+    "twenty": 20, "thirty": 30, "forty": 40, "fifty": 50, "sixty": 60, "seventy": 70,
+    "eighty": 80, "ninety": 90,
+}  # fmt: skip
+NUMWORD_RE = re.compile(
+    r"\b(?:("
+    + "|".join(TENS)
+    + r")(?:[\s-]("
+    + "|".join(k for k in ONES if ONES[k] < 10)
+    + r"))?|("
+    + "|".join(ONES)
+    + r")|(a\s+hundred|one\s+hundred|hundred))\b"
+)
+FRACTIONS = [
+    # "a metre and a half" → "1.5 metre"
+    (re.compile(rf"\b(?:a|an|one)\s+({UNIT_RE})\s+and\s+a\s+half\b"), r"1.5 \1"),
+    (re.compile(rf"\b(\d+)\s+({UNIT_RE})\s+and\s+a\s+half\b"), r"\1.5 \2"),
+    (re.compile(r"\b(?:a|one)\s+and\s+a\s+half\b"), "1.5"),
+    (re.compile(r"\b(\d+)\s+and\s+a\s+half\b"), r"\1.5"),
+    (re.compile(rf"\bhalf\s+(?:of\s+)?(?:a|an|one)\s+(?={UNIT_RE}\b)"), "0.5 "),
+    (re.compile(rf"\bhalf\s+(?={UNIT_RE}\b)"), "0.5 "),
+    (re.compile(rf"\b(?:a\s+)?quarter\s+(?:of\s+)?(?:a|an)\s+(?={UNIT_RE}\b)"), "0.25 "),
+    (re.compile(rf"\b(?:a\s+)?couple\s+(?:of\s+)?(?={UNIT_RE}\b)"), "2 "),
+    (re.compile(rf"\b(?:a|an)\s+(?={UNIT_RE}\b)"), "1 "),
+]
+DIST_RE = re.compile(rf"(\d+(?:\.\d+)?)\s*({UNIT_RE})\b")
+BARE_DIST_RE = re.compile(r"\b(\d+(?:\.\d+)?)\s+(?=(?:away\s+|clear\s+)?(?:from|of)\b)")
+VIP_RE = re.compile(
+    r"\b(?:vip|very\s+important\s+person|person|pedestrian|human|guest|visitor|customer|"
+    r"patient|passenger|user|participant|subject|target|id)\s*(?:number|num|nr|no|id)?\s*"
+    r"#?\s*0*(\d+)\b|#\s*0*(\d+)\b|\bnumber\s+0*(\d+)\b"
+)
+TOKEN_RE = re.compile(r"§[dv][0-9.]+§|\d+(?:\.\d+)?|[a-z]+|[.;:!?,]")
+
+
+# -- cues ------------------------------------------------------------------------------
+
+CUES: dict[CueKind, list[str]] = {
+    "goal": [
+        "go to", "go", "goto", "going to", "get to", "get", "head to", "head over to",
+        "head for", "head towards", "head", "heading", "navigate to", "navigate", "drive to",
+        "drive", "move to", "move", "walk to", "walk", "roll to", "come to", "travel to",
+        "travel", "proceed to", "proceed", "return to", "return", "back to", "make your way to",
+        "make way to", "reach", "arrive at", "arrive", "approach", "find", "end at",
+        "end up at", "finish at", "park at", "park by", "park next to", "park near", "park",
+        "wait at", "wait by", "wait next to", "wait near", "destination", "to", "towards",
+        "toward", "over to", "into", "in front of", "next to", "beside", "up to", "until",
+        "run to", "bring me to", "get me to", "take me to", "final stop", "ending at",
+    ],
+    "then": [
+        "then", "finally", "after that", "afterwards", "afterward", "next", "later",
+        "lastly", "at last", "ultimately", "eventually", "at the end", "in the end",
+    ],
+    "first": [
+        "first", "firstly", "before that", "beforehand", "first of all", "to begin with",
+        "to start", "start by", "start at", "on the way", "on your way", "along the way",
+        "en route", "on the route", "prior to that",
+    ],
+    "via": [
+        "via", "passing by", "passing", "pass by", "pass", "past", "by way of", "going by",
+        "go by", "going past", "go past", "go through", "going through", "through", "thru",
+        "route through", "routing through", "detour by", "detour via", "detour",
+        "pass near", "pass next to", "swing past", "along", "alongside", "by the way of",
+        "checkpoint", "drive by", "drive past", "walk by", "walk past", "move past",
+        "circle", "loop around", "make a stop at", "make a detour to",
+    ],
+    "soft_via": [
+        "stop at", "stop by", "stopping at", "stopping by", "stop off at", "stop", "visit",
+        "visiting", "swing by", "drop by", "call at", "check", "checking", "after",
+        "after visiting", "after passing", "pick up", "touch base at",
+    ],
+    "avoid": [
+        "avoid", "avoiding", "avoidance", "stay away from", "keep away from", "away from",
+        "stay clear of", "keep clear of", "clear of", "steer clear of", "steering clear of",
+        "keep off", "stay off", "off", "keep out of", "stay out of", "out of", "bypass",
+        "go around", "around", "circumvent", "dodge", "skirt", "evade", "beware of", "beware",
+        "mind", "careful of", "careful around", "careful with", "careful near", "careful",
+        "watch out for", "look out for", "too close to", "too close", "too near",
+        "closer than", "nearer than", "distance from", "distance to", "distance of",
+        "distance between", "margin from", "margin around", "margin", "berth",
+        "far from", "apart from", "at least", "between", "stay back from", "keep back from",
+        "give space to", "keep your distance", "keep distance",
+    ],
+    "contact": [
+        "step on", "step onto", "step over", "stepping on", "walk on", "walk over",
+        "walking on", "walk across", "walking over", "tread on", "drive on", "drive over",
+        "drive across", "driving on", "driving over", "roll over", "roll on", "rolling over",
+        "run over", "run into", "running over", "go over", "go on", "go onto", "go across",
+        "cross", "crossing", "touch", "touching", "hit", "hitting", "bump into", "bump",
+        "bumping", "crash into", "crashing into", "collide with", "knock", "brush",
+        "scrape", "enter", "entering", "trample", "traverse", "traversing", "ride over",
+        "ride on", "get on", "get onto", "pass over", "move over", "move onto", "on",
+    ],
+    "neg": ["not", "no", "never", "without", "nor", "not to", "no need to"],
+    "follow": [
+        "follow", "following", "stay behind", "walk behind", "go behind", "keep behind",
+        "drive behind", "tail", "shadow", "trail", "go after", "come after", "keep up with",
+        "keep pace with", "stick with", "stick to", "stay with", "track", "chase", "pursue",
+        "stay close to", "keep close to",
+    ],
+    "guide": [
+        "guide", "guiding", "lead", "leading", "escort", "escorting", "usher", "conduct",
+        "shepherd", "direct",
+    ],
+    "along": ["accompany", "accompanying", "go with", "come with", "walk with", "walk alongside"],
+    "take": ["take", "bring", "walk", "get", "carry", "deliver", "assist", "help", "show"],
+    "order": ["before", "prior to"],
+    "wide": ["well", "far", "wide", "safe", "big", "good", "lot", "plenty", "generous", "extra"],
+    "or": ["or", "either"],
+}  # fmt: skip
+
+# Cue lists that overlap ("walk" is a movement and a take-verb): each word keeps every kind.
+CUE_TABLE: dict[tuple[str, ...], list[CueKind]] = {}
+for _kind, _phrases in CUES.items():
+    for _p in _phrases:
+        # Keys are folded like the instruction's words ("towards" → "toward").
+        CUE_TABLE.setdefault(tuple(singular(w) for w in _p.split()), []).append(_kind)
+CUE_MAX = max(len(k) for k in CUE_TABLE)
+
+
+# -- word classes ----------------------------------------------------------------------
+
+# After a distance these words make it a margin: "40 cm from", "1 m clear of".
+DIST_LINKS = frozenset(
+    {"from", "of", "off", "around", "between", "clear", "distance", "apart", "margin"}
+)
+# Prepositions that attach a mention to the one before ("the box next to the sofa").
+MODIFIERS = frozenset({
+    "in", "inside", "near", "beside", "by", "at", "on", "of", "behind", "under", "opposite",
+})  # fmt: skip
+MODIFIER_PAIRS = frozenset({("next", "to"), ("close", "to")})
+"""Two-word prepositions that do the same."""
+CLAUSE_BREAKS = frozenset({"and", "but", "while", "plus", "also", "whilst"})
+"""Conjunctions that end a clause, like a comma."""
+NOT_A_BAN = frozenset({"forget", "mind", "matter", "only", "problem", "worry"})
+"""Words after a negation that make it no prohibition ("do not forget to pass the box")."""
+MARKER_FILLERS = frozenset({"please", "ok", "okay", "now", "so"})
+"""Words a clause of only "first" / "then" may also hold ("ok, then")."""
+
+DETERMINERS = _folded({
+    "the", "a", "an", "my", "that", "this", "those", "these", "your", "our", "his", "her",
+    "their", "its", "some", "any", "each", "every", "both", "all",
+})  # fmt: skip
+SELF = _folded({"me", "us", "myself", "ourselves", "i"})
+PRONOUNS = _folded({"him", "her", "them", "someone", "somebody", "everyone", "everybody"})
+PERSON_NOUNS = _folded({
+    "person", "man", "woman", "lady", "gentleman", "guy", "girl", "boy", "child", "kid",
+    "guest", "visitor", "friend", "customer", "patient", "grandma", "grandpa", "mum", "mom",
+    "dad", "people", "human", "pedestrian", "vip", "stranger", "resident", "owner",
+})  # fmt: skip
+# Words that are never the name of a thing on the map: they do not make an unknown
+# reference ("go to the left of the sofa", "go to the sofa quickly, please").
+STOP = _folded({
+    "please", "now", "quickly", "slowly", "carefully", "safely", "straight", "directly",
+    "right", "left", "here", "there", "way", "side", "end", "middle", "centre", "center",
+    "front", "back", "corner", "area", "spot", "place", "zone", "region", "room", "floor",
+    "edge", "part", "kindly", "robot", "you", "it", "and", "or", "but", "is", "are", "be",
+    "can", "could", "would", "will", "shall", "should", "must", "may", "might", "do", "does",
+    "did", "i", "we", "want", "need", "like", "let", "us", "me", "in", "on", "at", "of",
+    "for", "with", "by", "as", "from", "up", "down", "over", "under", "near", "close",
+    "time", "moment", "minute", "again", "also", "too", "very", "so", "just", "only",
+    "once", "same", "other", "another", "one", "ones", "thing", "stuff", "object", "item",
+    "route", "path", "trip", "while", "when", "if", "what", "which", "who", "where",
+    "how", "kitchen", "living", "dining", "bedroom", "hallway", "house", "home", "apartment",
+    "flat", "location", "position", "point", "target", "goal", "everything", "anything",
+    "nothing", "something", "whole", "entire", "rest", "remaining", "distance", "margin",
+    "meter", "metre", "thanks", "thank", "sure", "make", "go", "get", "keep",
+    "stay", "ok", "okay", "hey", "hi", "hello", "buddy", "yourself", "lot", "bit",
+    "little", "safe", "wide", "well", "far", "clear", "away", "careful", "behind", "after",
+    "before", "around", "along", "across", "through", "toward", "towards", "into", "onto",
+    "past", "beside", "between", "about", "without", "within", "off", "out", "closely",
+    "faithfully", "everywhere", "wherever", "sir", "madam", "them",
+})  # fmt: skip
