@@ -3,7 +3,7 @@
 Runs the six tests (plus following and guiding) in the Static and Pedestrian scenarios for
 the methods ``lim2n``, ``rl_without_ci`` and ``planner_with_ci``, and writes
 ``OUT/summary.json``, ``OUT/results.md`` and the figures. ``--policy`` instead evaluates one
-policy (``gap``, ``random`` or a model ``.zip``) on random ``lim2n/Nav-v0`` episodes.
+policy (``planner``, ``gap``, ``random`` or a model ``.zip``) on random ``lim2n/Nav-v0`` episodes.
 """
 
 from __future__ import annotations
@@ -42,20 +42,20 @@ def main() -> int:
     )
     args = parser.parse_args()
     if args.policy:
+        from lim2n.bench import evaluate, policy_env_config
         from lim2n.config import ConfigError
-        from lim2n.evaluation import evaluate, policy_env_config
 
         try:
             env_cfg = policy_env_config(args.policy, args.env)
-        except ConfigError as exc:
-            print(f"evaluate.py: {exc}", file=sys.stderr)
+            result = evaluate(
+                args.policy, env_cfg, args.episodes or 20, 1000 if args.seed is None else args.seed
+            )
+        except (ConfigError, ValueError, ImportError) as exc:
+            print(f"evaluate.py: error: {exc}", file=sys.stderr)
             return 2
-        result = evaluate(
-            args.policy, env_cfg, args.episodes or 20, 1000 if args.seed is None else args.seed
-        )
         print(json.dumps({k: v for k, v in result.items() if k != "runs"}, indent=2))
         return 0
-    from lim2n.benchmarking import EvalConfig, run_benchmark, write_report
+    from lim2n.bench import EvalConfig, run_benchmark, write_report
     from lim2n.config import ConfigError
 
     root = Path(__file__).parent

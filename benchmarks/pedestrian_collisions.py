@@ -27,7 +27,8 @@ def main() -> None:
     import gymnasium as gym
     import torch
 
-    from lim2n.evaluation import load_policy, run_env_config
+    from lim2n.policies.registry import load_policy
+    from lim2n.policies.sac import run_env_config
 
     torch.set_num_threads(1)
     cfg = run_env_config(Path(args.model))

@@ -1,4 +1,4 @@
-"""The ``lim2n`` command line: demo, parse, listen, sketch, ui and replay."""
+"""The ``lim2n`` command line: demo, parse, listen, sketch, plan, ui and replay."""
 
 from __future__ import annotations
 
@@ -29,14 +29,28 @@ def _sketch(args: argparse.Namespace) -> int:
     return sketch_command(args)
 
 
+def _plan(args: argparse.Namespace) -> int:
+    """``lim2n plan``: print the fused plan in the ``lim2n parse`` JSON shape."""
+    import json
+
+    from lim2n.plan import make_plan
+    from lim2n.sketch.cli import read_json
+    from lim2n.sketch.strokes import parse_sketch_json
+
+    strokes, clicks = parse_sketch_json(read_json(args.sketch)) if args.sketch else ([], [])
+    plan = make_plan(args.text, args.map, strokes, clicks, backend=args.backend)
+    print(json.dumps(plan.to_json()))
+    return 0
+
+
 def _ui(args: argparse.Namespace) -> int:
-    from lim2n.sketch.cli import ui_command
+    from lim2n.ui.cli import ui_command
 
     return ui_command(args)
 
 
 def _add_sketch_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """``lim2n sketch`` and ``lim2n ui`` (issue 6); their handlers import lazily."""
+    """``lim2n sketch``, ``lim2n plan`` and ``lim2n ui``; their handlers import lazily."""
     sketch = sub.add_parser(
         "sketch", help="interpret sketch strokes and clicks (map metres) as constraints"
     )
@@ -47,6 +61,15 @@ def _add_sketch_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
         help='STROKES.json {"strokes": [[[x, y], ...], ...], "clicks": [[x, y], ...]}; - is stdin',
     )
     sketch.set_defaults(func=_sketch)
+    plan = sub.add_parser(
+        "plan",
+        help="fuse an instruction and a sketch into the plan the robot is told (parse JSON)",
+    )
+    plan.add_argument("--map", required=True, help="map YAML path or built-in map name")
+    plan.add_argument("--text", default="", help="the instruction (may be empty with a sketch)")
+    plan.add_argument("--sketch", default=None, help="STROKES.json as for lim2n sketch; - is stdin")
+    plan.add_argument("--backend", default="rules", help="lim2n.llm parser backend (rules)")
+    plan.set_defaults(func=_plan)
     ui = sub.add_parser("ui", help="serve the browser UI: sketch, type or speak, watch it run")
     ui.add_argument("--host", default="127.0.0.1", help="bind address (default: 127.0.0.1)")
     ui.add_argument("--port", type=int, default=8765, help="port (default: 8765)")
@@ -54,7 +77,7 @@ def _add_sketch_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
     ui.add_argument(
         "--policy",
         default="planner",
-        help="who drives: planner (A* with constraint info), gap, or an SB3 SAC model .zip",
+        help="who drives: planner (A* with constraint info), gap, random, or an SB3 SAC .zip",
     )
     ui.add_argument("--backend", default="rules", help="lim2n.llm parser backend (default: rules)")
     ui.set_defaults(func=_ui)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from lim2n.benchmarking import EvalConfig, run_benchmark, summarise_runs, told_options, write_report
+from lim2n.bench import EvalConfig, run_benchmark, summarise_runs, told_options, write_report
 from lim2n.config import ConfigError
 from lim2n.envs.scenarios import Scenario
 
@@ -75,7 +75,9 @@ def test_shipped_model_drives_a_benchmark_test_to_the_goal() -> None:
 
     import gymnasium as gym
 
-    from lim2n.evaluation import load_policy, run_env_config, run_episode
+    from lim2n.metrics import run_episode
+    from lim2n.policies.registry import load_policy
+    from lim2n.policies.sac import run_env_config
 
     model = ROOT / "models" / "sac_lim2n.zip"
     cfg = run_env_config(model)
@@ -106,7 +108,7 @@ def test_quick_benchmark_end_to_end(tmp_path: Path) -> None:
 
 
 def test_every_method_meets_the_benchmarks_pedestrians() -> None:
-    from lim2n.benchmarking import policy_view
+    from lim2n.bench.runner import policy_view
     from lim2n.envs.config import EnvConfig
 
     trained = EnvConfig.load(

@@ -32,8 +32,13 @@ INFO_KEYS = {
     "pedestrian_distance",
     "personal_space_intrusion",
     "cost",
+    "cost_collision",
+    "cost_potential_obstacle",
+    "cost_safety_zone",
     "distance_to_goal",
     "clearance",
+    "pose",
+    "path_length",
     "reward_terms",
     "steps",
 }

@@ -4,7 +4,7 @@ import gymnasium as gym
 import pytest
 
 import lim2n  # noqa: F401
-from lim2n.evaluation import run_episode
+from lim2n.metrics import run_episode
 from lim2n.policies.planner import PlannerWithCI
 
 

@@ -145,13 +145,6 @@ def test_route_waypoints_follow_the_trace_in_drawing_order(seed: int) -> None:
     assert np.allclose(rev.waypoints[0], corner[-1], atol=0.05)
 
 
-def test_route_without_a_click_ends_at_its_last_point() -> None:
-    result = interpret({"strokes": [[[4.5, 2.5], [4.5, 4.5], [7.0, 4.5]]], "clicks": []}, MAP)
-    mission = result.mission()
-    assert mission.goal == pytest.approx((7.0, 4.5))
-    assert mission.via[0].xy == pytest.approx((4.5, 2.5))
-
-
 # -- outline with extension lines: safety zones ------------------------------------------
 def cabinet_outline(seed: int) -> list[list[float]]:
     rect = np.array([[9.45, 1.95], [9.98, 1.95], [9.98, 3.25], [9.45, 3.25], [9.45, 1.95]])
@@ -199,18 +192,6 @@ def test_long_line_from_an_outline_is_a_route() -> None:
 
 
 # -- clicks, the result, degenerate input --------------------------------------------------
-def test_clicks_are_goals_and_the_last_one_is_the_mission_goal() -> None:
-    result = interpret(
-        {"strokes": [[[4.5, 2.5], [4.5, 4.5]]], "clicks": [[9.0, 6.4], [8.0, 6.0]]}, MAP
-    )
-    assert [i.kind for i in result.items] == ["route", "goal", "goal"]
-    assert result.goal == (8.0, 6.0)
-    mission = result.mission()
-    assert mission.goal == (8.0, 6.0)
-    # The 2 m trace is split into legs of at most waypoint_max_spacing: 3 via points.
-    assert [v.xy for v in mission.via] == [(4.5, 2.5), (4.5, 3.5), (4.5, 4.5)]
-
-
 @pytest.mark.parametrize(
     ("sketch", "needle", "stroke"),
     [
@@ -270,11 +251,6 @@ def test_bad_clicks_and_shapes_are_refused(sketch: Any, needle: str) -> None:
     with pytest.raises(SketchError) as err:
         interpret(sketch, MAP)
     assert needle in str(err.value)
-
-
-def test_no_goal_at_all_is_a_clear_error() -> None:
-    with pytest.raises(SketchError, match="no goal"):
-        interpret({"strokes": [], "clicks": []}, MAP).mission()
 
 
 def test_config_rejects_nonsense() -> None:
@@ -349,9 +325,7 @@ def test_cli_missing_files_are_one_line_errors(
     assert "no.yaml" in capsys.readouterr().err
 
 
-def test_interpret_sketch_gives_the_items() -> None:
-    from lim2n.sketch import interpret_sketch
-
-    items = interpret_sketch([[[4.5, 2.5], [4.5, 4.5]]], [[9.0, 6.4]], MAP)
+def test_interpret_strokes_gives_the_items() -> None:
+    items = interpret_strokes([[[4.5, 2.5], [4.5, 4.5]]], [[9.0, 6.4]], MAP).items
     assert [i.kind for i in items] == ["route", "goal"]
     assert items[1].xy == (9.0, 6.4)

@@ -6,8 +6,8 @@ from typing import Any
 
 import pytest
 
+from lim2n.bench import evaluate
 from lim2n.config import ConfigError
-from lim2n.evaluation import evaluate
 from lim2n.policies.sac import TrainConfig, train
 
 ROOT = Path(__file__).parent.parent
@@ -20,7 +20,7 @@ def test_evaluate_is_seeded_and_summarises() -> None:
     assert a["completed"] + a["collision"] + a["timeout"] == pytest.approx(1.0)
     assert a["success_rate"] <= a["completed"]
     assert len(a["runs"]) == 3
-    with pytest.raises(ValueError, match="use 'gap', 'random' or an existing SB3 model"):
+    with pytest.raises(ValueError, match="use 'planner', 'gap', 'random' or an existing SB3 SAC"):
         evaluate("nonsense", episodes=1)
 
 
@@ -168,7 +168,7 @@ def test_planner_demonstrations_fill_the_replay_buffer() -> None:
 
 
 def test_policy_env_settings_change_the_run_config() -> None:
-    from lim2n.evaluation import policy_env_config
+    from lim2n.bench import policy_env_config
 
     model = str(ROOT / "models" / "sac_lim2n.zip")
     assert policy_env_config(model, []) is None

@@ -15,8 +15,11 @@ pytest.importorskip("httpx", reason="FastAPI's TestClient needs httpx (the 'ui' 
 
 from fastapi.testclient import TestClient
 
-from lim2n.sketch.app import build
-from lim2n.sketch.session import Episode, UIConfig, choice, tell
+from lim2n.ui.app import build
+from lim2n.ui.config import UIConfig
+from lim2n.ui.episode import Episode
+from lim2n.ui.picker import choice
+from lim2n.ui.told import tell
 
 CARPET = [[1.6, 3.5], [3.6, 3.5], [3.6, 4.9], [1.6, 4.9]]
 LOOP = [
@@ -258,11 +261,12 @@ def test_unknown_runs_are_404_and_ids_are_checked(client: TestClient) -> None:
 
 
 def test_episode_manual_speed_is_real_time() -> None:
-    from lim2n.sketch.session import PolicySpec, make_env
+    from lim2n.policies.registry import PolicyRef
+    from lim2n.ui.picker import make_env
 
     c = choice("static/1")
     told = tell("", [], [[9.0, 6.4]], c.map, fake_parse, "rules")
-    env = make_env(c, PolicySpec())
+    env = make_env(c, PolicyRef("planner"))
     ep = Episode(env, told, None, seed=0, speed=0.0, driver="manual")
     assert ep.speed == 1.0
 

@@ -48,8 +48,8 @@ ARTIFACTS = Path(os.environ.get("LIM2N_ARTIFACTS", Path(__file__).parents[1] / "
 def server() -> Iterator[str]:
     import uvicorn
 
-    from lim2n.sketch.app import build
-    from lim2n.sketch.session import UIConfig
+    from lim2n.ui.app import build
+    from lim2n.ui.config import UIConfig
 
     # The real language layer when it is installed; the page must work with what ships.
     sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)

@@ -12,9 +12,11 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from lim2n.envs.config import EnvConfig, ObservationConfig, RenderConfig, RewardConfig
     from lim2n.envs.lidar import Lidar, LidarConfig, cast_rays
-    from lim2n.envs.nav_env import NavEnv
+    from lim2n.envs.nav_env import NavEnv, StepOutcome
     from lim2n.envs.observation import ObservationType, register_observation
+    from lim2n.envs.pedestrian_model import PedestrianBatch, PedestrianModel
     from lim2n.envs.robot import RobotConfig, UnicycleRobot
+    from lim2n.envs.state import NavState, RenderState
     from lim2n.envs.static_map import MapError, StaticMap, builtin_maps
     from lim2n.envs.world import World, WorldConfig
 
@@ -27,6 +29,11 @@ _WHERE = {
     "LidarConfig": "lidar",
     "cast_rays": "lidar",
     "NavEnv": "nav_env",
+    "StepOutcome": "nav_env",
+    "NavState": "state",
+    "RenderState": "state",
+    "PedestrianBatch": "pedestrian_model",
+    "PedestrianModel": "pedestrian_model",
     "ObservationType": "observation",
     "register_observation": "observation",
     "RobotConfig": "robot",
@@ -44,12 +51,17 @@ __all__ = [
     "LidarConfig",
     "MapError",
     "NavEnv",
+    "NavState",
     "ObservationConfig",
     "ObservationType",
+    "PedestrianBatch",
+    "PedestrianModel",
     "RenderConfig",
+    "RenderState",
     "RewardConfig",
     "RobotConfig",
     "StaticMap",
+    "StepOutcome",
     "UnicycleRobot",
     "World",
     "WorldConfig",

@@ -264,24 +264,20 @@ def via_from(data: Any, where: str = "via", radius: float = 0.5) -> tuple[ViaPoi
     return tuple(out)
 
 
-def mission_from(data: Any, where: str = "mission", via_radius: float = 0.5) -> Mission:
-    """A mission from its DESIGN.md JSON shape (``lim2n parse`` output) or a Mission;
-    ``via_radius`` (m) is the passing radius of via points that do not give one."""
-    if isinstance(data, Mission):
-        return data
-    if not isinstance(data, dict):
-        raise ConstraintError(f"{where}: expected a mapping with task and goal, got {data!r}")
-    known = ("task", "vip", "goal", "via", "constraints", "clarify")
-    check_keys(data, known, where, ConstraintError, "field")
-    if data.get("clarify"):
-        raise ConstraintError(
-            f"{where}: the plan asks for clarification ({data['clarify']!r}); answer it "
-            "before running"
-        )
+PLAN_KEYS = ("task", "vip", "goal", "via", "constraints", "clarify")
+"""The fields of the ``lim2n parse`` JSON shape."""
+
+
+def mission_fields(data: dict[str, Any], where: str, via_radius: float = 0.5) -> dict[str, Any]:
+    """The mission's parts of a ``lim2n parse`` JSON plan, each checked, as keyword arguments
+    of :class:`Mission` (``task``, ``goal``, ``goal_name``, ``via``, ``vip``). Whether they
+    make a whole mission is :class:`Mission`'s to say: a plan that asks a question may lack
+    its goal."""
     goal = data.get("goal")
     goal_xy: tuple[float, float] | None = None
     goal_name = ""
     if isinstance(goal, dict):
+        check_keys(goal, ("name", "xy"), f"{where}.goal", ConstraintError, "field")
         goal_name = str(goal.get("name") or "")
         if goal.get("xy") is not None:
             goal_xy = _xy(goal["xy"], f"{where}.goal.xy")
@@ -290,14 +286,31 @@ def mission_from(data: Any, where: str = "mission", via_radius: float = 0.5) -> 
     vip = data.get("vip")
     if vip is not None and (isinstance(vip, bool) or not isinstance(vip, int)):
         raise ConstraintError(f"{where}.vip: expected an integer id, got {vip!r}")
-    try:
-        return Mission(
-            task=data.get("task", "goto"),
-            goal=goal_xy,
-            goal_name=goal_name,
-            via=via_from(data.get("via"), f"{where}.via", via_radius),
-            vip=vip,
+    return {
+        "task": data.get("task", "goto"),
+        "goal": goal_xy,
+        "goal_name": goal_name,
+        "via": via_from(data.get("via"), f"{where}.via", via_radius),
+        "vip": vip,
+    }
+
+
+def mission_from(data: Any, where: str = "mission", via_radius: float = 0.5) -> Mission:
+    """A mission from its DESIGN.md JSON shape (``lim2n parse`` output) or a Mission;
+    ``via_radius`` (m) is the passing radius of via points that do not give one."""
+    if isinstance(data, Mission):
+        return data
+    if not isinstance(data, dict):
+        raise ConstraintError(f"{where}: expected a mapping with task and goal, got {data!r}")
+    check_keys(data, PLAN_KEYS, where, ConstraintError, "field")
+    if data.get("clarify"):
+        raise ConstraintError(
+            f"{where}: the plan asks for clarification ({data['clarify']!r}); answer it "
+            "before running"
         )
+    fields = mission_fields(data, where, via_radius)
+    try:
+        return Mission(**fields)
     except ConstraintError as exc:
         raise ConstraintError(f"{where}: {exc}") from exc
 

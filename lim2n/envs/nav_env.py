@@ -1,11 +1,11 @@
-"""``lim2n/Nav-v0``: point-to-point 2D lidar navigation among random obstacles."""
+"""``lim2n/Nav-v0``: the base navigation env (lidar robot, crowd, told constraints, task modes)."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -36,6 +36,52 @@ from lim2n.envs.tasks import TASK_MODES, TaskMode
 from lim2n.envs.types import Array, FloatArray
 from lim2n.envs.world import World
 
+if TYPE_CHECKING:
+    from lim2n.envs.state import NavState, RenderState
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """What happened in one step: the input of the termination, reward, cost and info hooks.
+
+    At reset it is all false with the start's clearances. Distances in m.
+    """
+
+    collision_obstacle: bool = False
+    """The robot's body touched a laser-visible obstacle (wall, furniture, random clutter)."""
+    collision_pedestrian: bool = False
+    """The robot's body touched a person's."""
+    completed: bool = False
+    """The task completed (never on a collision step)."""
+    touching_potential_obstacle: bool = False
+    """The robot's body overlaps a ground-truth potential obstacle this step."""
+    in_safety_zone: bool = False
+    """The robot's body overlaps a ground-truth safety zone this step."""
+    passed_via: bool = False
+    """g^t moved on to a new point this step (a via point passed)."""
+    progress: float = 0.0
+    """Distance gained toward g^t this step (0 on the step g^t moved)."""
+    clearance: float = math.inf
+    """Gap from the robot's rim to the nearest laser-visible obstacle (< 0: touching)."""
+    pedestrian_distance: float = math.inf
+    """Gap between the robot's body and the nearest person's (inf without people)."""
+    terminated: bool = False
+    """The episode ended this step (set after :meth:`NavEnv._is_terminated`)."""
+    truncated: bool = False
+    """The episode was cut off this step (set after :meth:`NavEnv._is_truncated`)."""
+    success: bool = False
+    """Completed, the task's own success test passed, and no failure was scored."""
+
+    @property
+    def collision(self) -> bool:
+        """A collision with an obstacle or a person."""
+        return self.collision_obstacle or self.collision_pedestrian
+
+    @property
+    def in_hazard(self) -> bool:
+        """On a potential obstacle or in a safety zone."""
+        return self.touching_potential_obstacle or self.in_safety_zone
+
 
 class NavEnv(gym.Env[Any, np.ndarray]):
     """A robot with a 2D lidar navigates a room among obstacles, people and unseen hazards.
@@ -53,7 +99,11 @@ class NavEnv(gym.Env[Any, np.ndarray]):
 
     Subclasses add tasks and dynamic agents through small hooks, not by copying ``step``:
     ``_reset_task``, ``_reset_crowd``, ``_reset_mode``, ``_update_world``, ``_update_task``,
-    ``_obstacle_circles``, ``_sense``, ``_reward_terms`` and ``_extra_info``.
+    ``_obstacle_circles`` and ``_sense`` shape the episode; ``_is_terminated``,
+    ``_is_truncated``, ``_reward_terms``, ``_cost_terms`` and ``_extra_info`` score a step,
+    each from the step's :class:`StepOutcome`. Task modes, observation types and the renderer
+    read the env as a :class:`~lim2n.envs.state.NavState` (and
+    :class:`~lim2n.envs.state.RenderState`).
 
     ## Observation
     A ``Dict`` (or one flat ``Box`` with ``observation.flatten``) of the configured types
@@ -94,11 +144,17 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     ``collision_obstacle``, ``collision_pedestrian``. Failures scored against the ground
     truth, episode-cumulative: ``touched_potential_obstacle`` (alpha),
     ``entered_safety_zone`` (beta), ``missed_waypoint`` (gamma, set at the end).
-    Safety and social: ``cost`` (1.0 on a step with a collision or inside a hazard),
-    ``clearance`` and ``pedestrian_distance`` (m, body to body),
-    ``personal_space_intrusion``. Task: ``task``, ``waypoints_passed``,
-    ``checkpoints_passed``, ``vip_distance``, ``in_follow_band``, ``follow_band_fraction``,
-    ``guide_leading``, ``distance_to_goal``. And ``reward_terms``, ``steps``.
+    Safety and social: ``cost`` (1.0 on a step with a collision or inside a hazard) and,
+    beside it, one cost per source as safety-gymnasium has them (1.0 on a step with it,
+    else 0.0, present in every scenario): ``cost_collision`` (an obstacle or a person),
+    ``cost_potential_obstacle`` (touching a ground-truth potential obstacle),
+    ``cost_safety_zone`` (inside a ground-truth safety zone); ``clearance`` and
+    ``pedestrian_distance`` (m, body to body), ``personal_space_intrusion``. Task: ``task``,
+    ``waypoints_passed``, ``checkpoints_passed``, ``vip_distance``, ``in_follow_band``,
+    ``follow_band_fraction``, ``guide_leading``, ``distance_to_goal``. Motion: ``pose``
+    (``[x, y, theta]`` of the robot in m, m, rad, floats) and ``path_length`` (m driven
+    since reset, the sum of ``math.dist`` between successive positions). And
+    ``reward_terms``, ``steps``.
 
     ## Arguments
     ``gym.make("lim2n/Nav-v0", config=..., render_mode="rgb_array")`` where ``config`` is an
@@ -122,6 +178,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         >>> sorted(info["reward_terms"])  # doctest: +NORMALIZE_WHITESPACE
         ['collision', 'discomfort', 'hazard', 'progress', 'proximity', 'step', 'success',
          'timeout', 'waypoint']
+        >>> sorted(k for k in info if k.startswith("cost"))
+        ['cost', 'cost_collision', 'cost_potential_obstacle', 'cost_safety_zone']
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012
@@ -154,6 +212,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.task: TaskMode = TASK_MODES["goto"](self, self.mission, cfg.task)
         self.steps = 0
         self.trail: list[tuple[float, float]] = []
+        self.path_length = 0.0
+        """Metres driven since reset."""
         self._prev_distance = 0.0
         # The distance field to g^t, for the geodesic progress reward and the path
         # observation; built at reset when either is configured.
@@ -403,33 +463,45 @@ class NavEnv(gym.Env[Any, np.ndarray]):
                 self.checkpoint_index += 1
         return touching, inside
 
-    def _reward_terms(
-        self,
-        completed: bool,
-        collision: bool,
-        truncated: bool,
-        progress: float,
-        in_hazard: bool = False,
-        passed_via: bool = False,
-        clearances: tuple[float, float] = (math.inf, math.inf),
-    ) -> dict[str, float]:
+    def _is_terminated(self, outcome: StepOutcome) -> bool:
+        """Whether the episode ends at this step: the task completed, or a collision."""
+        return outcome.completed or outcome.collision
+
+    def _is_truncated(self, outcome: StepOutcome) -> bool:
+        """Whether the episode is cut off at this step (asked only if it did not end):
+        ``max_steps`` reached."""
+        return self.steps >= self.config.max_steps
+
+    def _reward_terms(self, outcome: StepOutcome) -> dict[str, float]:
+        """The reward of a step by term (the same terms every step); the reward is their sum."""
         r = self.config.reward
-        near_obstacle = max(0.0, r.proximity_margin - max(clearances[0], 0.0))
-        near_person = max(0.0, self.config.pedestrians.personal_space - max(clearances[1], 0.0))
+        near_obstacle = max(0.0, r.proximity_margin - max(outcome.clearance, 0.0))
+        near_person = max(
+            0.0, self.config.pedestrians.personal_space - max(outcome.pedestrian_distance, 0.0)
+        )
         return {
-            "success": r.success if completed and not collision else 0.0,
-            "collision": r.collision if collision else 0.0,
-            "progress": r.progress * progress,
+            "success": r.success if outcome.completed and not outcome.collision else 0.0,
+            "collision": r.collision if outcome.collision else 0.0,
+            "progress": r.progress * outcome.progress,
             "step": r.step,
-            "timeout": r.timeout if truncated else 0.0,
-            "hazard": r.hazard if in_hazard else 0.0,
-            "waypoint": r.waypoint if passed_via else 0.0,
+            "timeout": r.timeout if outcome.truncated else 0.0,
+            "hazard": r.hazard if outcome.in_hazard else 0.0,
+            "waypoint": r.waypoint if outcome.passed_via else 0.0,
             "proximity": r.proximity * near_obstacle,
             "discomfort": r.discomfort * near_person,
         }
 
-    def _extra_info(self) -> dict[str, Any]:
-        """More ``info`` keys (the same keys every step)."""
+    def _cost_terms(self, outcome: StepOutcome) -> dict[str, float]:
+        """The cost of a step by source (the same sources every step), each ``info`` key
+        ``cost_<source>``; ``info["cost"]`` is 1.0 when any of them is positive."""
+        return {
+            "collision": 1.0 if outcome.collision else 0.0,
+            "potential_obstacle": 1.0 if outcome.touching_potential_obstacle else 0.0,
+            "safety_zone": 1.0 if outcome.in_safety_zone else 0.0,
+        }
+
+    def _extra_info(self, outcome: StepOutcome) -> dict[str, Any]:
+        """More ``info`` keys (the same keys every step, and at reset)."""
         return {}
 
     # -- gymnasium API ---------------------------------------------------------------
@@ -465,10 +537,12 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self._reset_mode()
         self.steps = 0
         self.trail = [(self.robot.x, self.robot.y)]
+        self.path_length = 0.0
         self.scan = self._sense()
         self._prev_distance = self._target_distance()
-        zeros = dict.fromkeys(self._reward_names(), 0.0)
-        info = self._info(False, False, (False, False), self._clearances(), (False, False), zeros)
+        clearance, pedestrian_distance = self._clearances()
+        start = StepOutcome(clearance=clearance, pedestrian_distance=pedestrian_distance)
+        info = self._info(start, dict.fromkeys(self._reward_names(), 0.0))
         return self.observation_type.observe(), info
 
     def step(self, action: Array) -> tuple[Any, float, bool, bool, dict[str, Any]]:
@@ -476,33 +550,40 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self._update_world()
         passed_via = self._update_task()
         self.steps += 1
-        self.trail.append((self.robot.x, self.robot.y))
+        xy = (self.robot.x, self.robot.y)
+        # Summed step by step, as a runner summing math.dist over the positions would.
+        self.path_length += math.dist(self.trail[-1], xy)
+        self.trail.append(xy)
         self.scan = self._sense()
-        clearances = self._clearances()
-        hits = (clearances[0] < 0.0, clearances[1] < 0.0)
-        collision = hits[0] or hits[1]
-        in_hazard = self._score_hazards()
-        completed = not collision and self.task.completed()
-        truncated = not (collision or completed) and self.steps >= self.config.max_steps
-        if collision or completed or truncated:
-            self.missed_waypoint = self.checkpoint_index < len(self.checkpoints)
-        success = completed and self.task.task_success() and not self._failed()
+        clearance, pedestrian_distance = self._clearances()
+        hit_obstacle, hit_pedestrian = clearance < 0.0, pedestrian_distance < 0.0
+        touching, inside = self._score_hazards()
+        completed = not (hit_obstacle or hit_pedestrian) and self.task.completed()
         distance = self._target_distance()
         # A new g^t (a via point passed) restarts the progress measure: no jump in reward.
         progress = 0.0 if passed_via else self._prev_distance - distance
         self._prev_distance = distance
-        terms = self._reward_terms(
-            completed,
-            collision,
-            truncated,
-            progress,
-            in_hazard[0] or in_hazard[1],
-            passed_via,
-            clearances,
+        outcome = StepOutcome(
+            collision_obstacle=hit_obstacle,
+            collision_pedestrian=hit_pedestrian,
+            completed=completed,
+            touching_potential_obstacle=touching,
+            in_safety_zone=inside,
+            passed_via=passed_via,
+            progress=progress,
+            clearance=clearance,
+            pedestrian_distance=pedestrian_distance,
         )
+        terminated = self._is_terminated(outcome)
+        truncated = not terminated and self._is_truncated(outcome)
+        if terminated or truncated:
+            self.missed_waypoint = self.checkpoint_index < len(self.checkpoints)
+        success = completed and self.task.task_success() and not self._failed()
+        outcome = replace(outcome, terminated=terminated, truncated=truncated, success=success)
+        terms = self._reward_terms(outcome)
         reward = float(sum(terms.values()))
-        info = self._info(success, completed, hits, clearances, in_hazard, terms)
-        return self.observation_type.observe(), reward, completed or collision, truncated, info
+        info = self._info(outcome, terms)
+        return self.observation_type.observe(), reward, terminated, truncated, info
 
     def reconfigure(self, config: EnvConfig | dict[str, Any] | str | Path) -> None:
         """Take ``config`` from the next reset on: what episodes draw (random obstacles,
@@ -549,7 +630,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         }
 
     def _reward_names(self) -> list[str]:
-        return list(self._reward_terms(False, False, False, 0.0))
+        return list(self._reward_terms(StepOutcome()))
 
     def _target_distance(self) -> float:
         t = self.target
@@ -561,37 +642,35 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             return d if math.isfinite(d) else straight
         return straight
 
-    def _info(
-        self,
-        success: bool,
-        completed: bool,
-        hits: tuple[bool, bool],
-        clearances: tuple[float, float],
-        in_hazard: tuple[bool, bool],
-        terms: dict[str, float],
-    ) -> dict[str, Any]:
+    def _info(self, outcome: StepOutcome, terms: dict[str, float]) -> dict[str, Any]:
+        """The ``info`` of a step (or of the reset): the same keys every time."""
         r = self.robot
-        collision = hits[0] or hits[1]
+        costs = self._cost_terms(outcome)
         info = {
-            "is_success": success,
-            "task_completed": completed,
-            "collision": collision,
-            "collision_obstacle": hits[0],
-            "collision_pedestrian": hits[1],
+            "is_success": outcome.success,
+            "task_completed": outcome.completed,
+            "collision": outcome.collision,
+            "collision_obstacle": outcome.collision_obstacle,
+            "collision_pedestrian": outcome.collision_pedestrian,
             "touched_potential_obstacle": self.touched_potential_obstacle,
             "entered_safety_zone": self.entered_safety_zone,
             "missed_waypoint": self.missed_waypoint,
-            "cost": 1.0 if collision or in_hazard[0] or in_hazard[1] else 0.0,
+            "cost": 1.0 if any(c > 0.0 for c in costs.values()) else 0.0,
+            **{f"cost_{source}": c for source, c in costs.items()},
             "distance_to_goal": math.hypot(self.goal[0] - r.x, self.goal[1] - r.y),
-            "clearance": clearances[0],
-            "pedestrian_distance": clearances[1],
-            "personal_space_intrusion": clearances[1] < self.config.pedestrians.personal_space,
+            "clearance": outcome.clearance,
+            "pedestrian_distance": outcome.pedestrian_distance,
+            "personal_space_intrusion": (
+                outcome.pedestrian_distance < self.config.pedestrians.personal_space
+            ),
             "checkpoints_passed": self.checkpoint_index,
+            "pose": [float(r.x), float(r.y), float(r.theta)],
+            "path_length": self.path_length,
             "reward_terms": terms,
             "steps": self.steps,
         }
         info.update(self.task.info())
-        info.update(self._extra_info())
+        info.update(self._extra_info(outcome))
         return info
 
     def _check_free(self, xy: FloatArray, what: str) -> None:
@@ -663,4 +742,10 @@ def _xy_option(value: Any, what: str) -> FloatArray:
     return _finite_list(value, 2, f"{what} ([x, y] in m)")
 
 
-__all__ = ["ConfigError", "NavEnv"]
+if TYPE_CHECKING:
+    # mypy: the env is what task modes, observation types and the renderer read.
+    _IS_NAV_STATE: type[NavState] = NavEnv
+    _IS_RENDER_STATE: type[RenderState] = NavEnv
+
+
+__all__ = ["ConfigError", "NavEnv", "StepOutcome"]

@@ -11,6 +11,9 @@ config) registered under a name::
 
         def space(self) -> spaces.Box: ...
         def observe(self) -> np.ndarray: ...
+
+Types read the env through :class:`~lim2n.envs.state.ObservedState` only, so the real robot's
+adapter (:mod:`lim2n.hw.observation`) builds the same observation from sensor data.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from lim2n.config import ConfigError, from_dict
 from lim2n.envs.types import Array
 
 if TYPE_CHECKING:
-    from lim2n.envs.nav_env import NavEnv
+    from lim2n.envs.state import ObservedState
 
 OBSERVATION_TYPES: dict[str, type[ObservationType]] = {}
 
@@ -54,7 +57,7 @@ class ObservationType:
     class Params:
         """No parameters."""
 
-    def __init__(self, env: NavEnv, params: Any) -> None:
+    def __init__(self, env: ObservedState, params: Any) -> None:
         self.env = env
         self.params = params
 
@@ -94,7 +97,7 @@ class ScanObservation(ObservationType):
             if self.sectors < 0:
                 raise ValueError(f"sectors must be >= 0, got {self.sectors}")
 
-    def __init__(self, env: NavEnv, params: Params) -> None:
+    def __init__(self, env: ObservedState, params: Params) -> None:
         super().__init__(env, params)
         n = env.lidar.num_beams
         if params.sectors and n % params.sectors:
@@ -196,7 +199,7 @@ class VelocityObservation(ObservationType):
     w / w_max]`` for a holonomic robot. The first entry's low bound is ``v_min / v_max``
     (0 for a forward-only robot)."""
 
-    def __init__(self, env: NavEnv, params: Any) -> None:
+    def __init__(self, env: ObservedState, params: Any) -> None:
         super().__init__(env, params)
         cfg = env.robot.config
         self.holonomic = cfg.kind == "holonomic"
@@ -221,13 +224,13 @@ class VelocityObservation(ObservationType):
 
 
 def build_observation(
-    env: Any, types: dict[str, dict[str, Any]], flatten: bool
+    env: ObservedState, types: dict[str, dict[str, Any]], flatten: bool
 ) -> CompositeObservation:
     """The observation of ``env`` made of the named ``types`` (name -> params), in order.
 
-    ``env`` is a :class:`NavEnv` or anything with the attributes the types read (``scan``,
-    ``robot``, ``target``, ``crowd``, ``lidar``, ``np_random``), such as the real-robot
-    adapter in :mod:`lim2n.hw.observation`.
+    ``env`` is a :class:`~lim2n.envs.nav_env.NavEnv` or any other
+    :class:`~lim2n.envs.state.ObservedState`, such as the real-robot adapter in
+    :mod:`lim2n.hw.observation`.
     """
     parts = {
         name: OBSERVATION_TYPES[name](env, parse_params(name, params))
@@ -346,7 +349,7 @@ class LocalMapObservation(ObservationType):
             if self.size < 8 or self.extent <= 0:
                 raise ValueError("local_map needs size >= 8 cells and extent > 0 m")
 
-    def __init__(self, env: NavEnv, params: Params) -> None:
+    def __init__(self, env: ObservedState, params: Params) -> None:
         super().__init__(env, params)
         self.cos = np.cos(env.lidar.angles)
         self.sin = np.sin(env.lidar.angles)

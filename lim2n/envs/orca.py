@@ -9,6 +9,7 @@ import numpy as np
 import numpy.typing as npt
 from shapely.geometry import LinearRing
 
+from lim2n.envs.pedestrian_model import PedestrianBatch
 from lim2n.envs.sfm import FloatArray, check_agent_arrays, check_dt, check_others, check_segments
 
 __all__ = ["OrcaCrowd", "segments_to_obstacles"]
@@ -332,6 +333,23 @@ class OrcaCrowd:
             new_pos[i] = sim.get_agent_position(i).to_tuple()
             new_vel[i] = sim.get_agent_velocity(i).to_tuple()
         return new_pos, new_vel
+
+    def move(self, batch: PedestrianBatch, dt: float) -> tuple[FloatArray, FloatArray]:
+        """:class:`~lim2n.envs.pedestrian_model.PedestrianModel`: :meth:`step` on the batch's
+        arrays, unvalidated (the crowd built them). Its walls are the obstacles this solver
+        was built with, so ``batch.walls`` is not read."""
+        return self.step(
+            batch.positions,
+            batch.velocities,
+            batch.goals,
+            batch.preferred_speeds,
+            batch.radii,
+            dt,
+            batch.others_pos,
+            batch.others_vel,
+            batch.others_radius,
+            validate=False,
+        )
 
     def __getstate__(self) -> dict[str, Any]:
         return {

@@ -16,6 +16,7 @@ import numpy as np
 
 from lim2n.config import check_keys
 from lim2n.envs.orca import OrcaCrowd, segments_to_obstacles
+from lim2n.envs.pedestrian_model import PedestrianBatch, PedestrianModel
 from lim2n.envs.sfm import SocialForceModel, SocialForceParams
 from lim2n.envs.types import FloatArray
 
@@ -153,12 +154,16 @@ class Crowd:
     State is plain arrays (``positions``, ``velocities``, ``goals``, ...) indexed by slot;
     ``ids`` gives each slot's integer id. SFM and ORCA pedestrians move simultaneously:
     each model sees the others (and the robot, with ``see_robot``) at their pre-step state.
+    Both are driven through :class:`~lim2n.envs.pedestrian_model.PedestrianModel`. Outside
+    code steers a pedestrian (a guided VIP) with :meth:`steer` and :meth:`hold`, never by
+    writing the arrays.
     """
 
     def __init__(self, config: PedestrianConfig | None = None) -> None:
         self.config = config or PedestrianConfig()
-        self.sfm = SocialForceModel(self.config.sfm)
-        self.orca: OrcaCrowd | None = None
+        self.sfm: PedestrianModel = SocialForceModel(self.config.sfm)
+        # Built per episode: RVO2 preprocesses the episode's walls.
+        self.orca: PedestrianModel | None = None
         self._clear(0)
 
     def _clear(self, n: int) -> None:
@@ -173,7 +178,9 @@ class Crowd:
         self.routes: list[list[FloatArray]] = [[] for _ in range(n)]
         self.loops: np.ndarray = np.ones(n, dtype=bool)
         self.pinned: np.ndarray = np.zeros(n, dtype=bool)
-        """Slots whose goals someone else sets (a guided VIP): never renewed here."""
+        """Slots steered from outside (:meth:`steer`, :meth:`hold`): goals never renewed here."""
+        self.walking_speeds: FloatArray = np.zeros(n)
+        """A steered slot's own walking speed, kept while :meth:`hold` stands it still."""
         self.route_index: np.ndarray = np.zeros(n, dtype=np.int64)
         self.goal_age: FloatArray = np.zeros(n)
         self.n_sfm = n
@@ -192,6 +199,24 @@ class Crowd:
         if hits.size == 0:
             raise KeyError(f"no pedestrian with id {pid}; ids here: {self.ids.tolist()}")
         return int(hits[0])
+
+    def steer(self, slot: int, goal: FloatArray) -> None:
+        """Walk pedestrian ``slot`` to ``goal`` (m) at its own walking speed. From now on to the
+        end of the episode its goals come from :meth:`steer` and :meth:`hold` only."""
+        self._take_over(slot)
+        self.goals[slot] = goal
+        self.speeds[slot] = self.walking_speeds[slot]
+
+    def hold(self, slot: int) -> None:
+        """Stand pedestrian ``slot`` still where it is, until :meth:`steer` walks it again."""
+        self._take_over(slot)
+        self.goals[slot] = self.positions[slot]
+        self.speeds[slot] = 0.0
+
+    def _take_over(self, slot: int) -> None:
+        if not self.pinned[slot]:
+            self.pinned[slot] = True
+            self.walking_speeds[slot] = self.speeds[slot]
 
     def reset(
         self,
@@ -263,6 +288,7 @@ class Crowd:
         self.route_index = self.route_index[perm]
         self.loops = self.loops[perm]
         self.pinned = self.pinned[perm]
+        self.walking_speeds = self.walking_speeds[perm]
         self.goal_age = self.goal_age[perm]
         self.names = [self.names[i] for i in perm]
         self.routes = [self.routes[i] for i in perm]
@@ -333,40 +359,40 @@ class Crowd:
         radii[:n] = self.radii
         radii[n] = robot_radius
         end = n + 1 if cfg.see_robot else n
+        walls = world.layout.segments
         new_pos = np.empty((n, 2))
         new_vel = np.empty((n, 2))
         if ns:
-            new_pos[:ns], new_vel[:ns] = self.sfm.step(
-                bodies[:ns],
-                vels[:ns],
-                self.goals[:ns],
-                self.speeds[:ns],
-                radii[:ns],
-                world.layout.segments,
-                dt,
-                bodies[ns:end],
-                vels[ns:end],
-                radii[ns:end],
-                validate=False,
+            sfm = PedestrianBatch(
+                positions=bodies[:ns],
+                velocities=vels[:ns],
+                goals=self.goals[:ns],
+                preferred_speeds=self.speeds[:ns],
+                radii=radii[:ns],
+                others_pos=bodies[ns:end],
+                others_vel=vels[ns:end],
+                others_radius=radii[ns:end],
+                walls=walls,
             )
+            new_pos[:ns], new_vel[:ns] = self.sfm.move(sfm, dt)
         if ns < n:
             assert self.orca is not None
             others = self._orca_others[: ns + end - n]
             others_radii = radii[others]
             if cfg.see_robot:
                 others_radii[-1] += cfg.orca_robot_margin  # the robot is the last of them
-            new_pos[ns:], new_vel[ns:] = self.orca.step(
-                bodies[ns:n],
-                vels[ns:n],
-                self.goals[ns:],
-                self.speeds[ns:],
-                radii[ns:n],
-                dt,
-                bodies[others],
-                vels[others],
-                others_radii,
-                validate=False,
+            orca = PedestrianBatch(
+                positions=bodies[ns:n],
+                velocities=vels[ns:n],
+                goals=self.goals[ns:],
+                preferred_speeds=self.speeds[ns:],
+                radii=radii[ns:n],
+                others_pos=bodies[others],
+                others_vel=vels[others],
+                others_radius=others_radii,
+                walls=walls,
             )
+            new_pos[ns:], new_vel[ns:] = self.orca.move(orca, dt)
         self.positions = new_pos
         self.velocities = new_vel
         self.goal_age += dt

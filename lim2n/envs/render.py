@@ -1,4 +1,7 @@
-"""OpenCV drawing of a frame: map, objects, robot, laser rays, goal and trail."""
+"""OpenCV drawing of a frame: map, objects, robot, laser rays, goal and trail.
+
+The renderer reads the env as a :class:`~lim2n.envs.state.RenderState` only.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +13,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from lim2n.envs.config import RenderConfig
-    from lim2n.envs.nav_env import NavEnv
+    from lim2n.envs.state import RenderState
     from lim2n.envs.world import World
 
 # BGR is OpenCV's order; frames are converted to RGB at the end.
@@ -86,7 +89,7 @@ class Renderer:
                 cv2.line(img, (int(a[0]), int(a[1])), (int(b[0]), int(b[1])), WALL, 4, cv2.LINE_AA)
         self._background = img
 
-    def draw(self, env: NavEnv) -> np.ndarray:
+    def draw(self, env: RenderState) -> np.ndarray:
         """One RGB frame (height, width, 3) of ``env``'s current state."""
         if self._layout_id != id(self.world.layout):
             self._draw_background()
@@ -131,7 +134,7 @@ class Renderer:
         cv2.circle(img, c, r, color, 2, cv2.LINE_AA)
         cv2.drawMarker(img, c, color, cv2.MARKER_CROSS, r * 2, 2, cv2.LINE_AA)
 
-    def draw_pedestrians(self, img: np.ndarray, env: NavEnv) -> None:
+    def draw_pedestrians(self, img: np.ndarray, env: RenderState) -> None:
         """Pedestrian discs (orange: SFM, purple: ORCA) with id labels and velocity arrows."""
         crowd = env.crowd
         for i in range(len(crowd)):
@@ -156,7 +159,7 @@ class Renderer:
                 cv2.LINE_AA,
             )
 
-    def draw_constraints(self, img: np.ndarray, env: NavEnv) -> None:
+    def draw_constraints(self, img: np.ndarray, env: RenderState) -> None:
         """Told constraints filled (blue: potential obstacles, orange: safety zones), ground
         truth hazards outlined in red, the told route and the VIP."""
         from lim2n.envs.constraints import vertices

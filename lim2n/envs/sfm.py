@@ -10,6 +10,8 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from lim2n.envs.pedestrian_model import PedestrianBatch
+
 FloatArray = npt.NDArray[np.float64]
 """A float64 numpy array."""
 
@@ -538,6 +540,23 @@ class SocialForceModel:
             pos, vel, goal, vpref, rad, seg, opos, ovel, orad, self._prm, h, n_sub
         )
         return new_pos, new_vel
+
+    def move(self, batch: PedestrianBatch, dt: float) -> tuple[FloatArray, FloatArray]:
+        """:class:`~lim2n.envs.pedestrian_model.PedestrianModel`: :meth:`step` on the batch's
+        arrays and walls, unvalidated (the crowd built them)."""
+        return self.step(
+            batch.positions,
+            batch.velocities,
+            batch.goals,
+            batch.preferred_speeds,
+            batch.radii,
+            batch.walls,
+            dt,
+            batch.others_pos,
+            batch.others_vel,
+            batch.others_radius,
+            validate=False,
+        )
 
     @overload
     def forces(

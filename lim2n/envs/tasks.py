@@ -7,6 +7,10 @@
   or the end goal; when the robot–VIP distance grows past ``guide_far`` g^t switches back
   to the VIP, and forward again once near. The guided VIP walks after the robot while it is
   within ``vip_follow_range`` and stands still when it falls further behind.
+
+A task mode reads the env through :class:`~lim2n.envs.state.TaskState` and steers the VIP
+through the crowd's ``steer`` and ``hold``, so the same modes run in the simulator and on
+the real robot.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from lim2n.envs.constraints import Mission, ViaPoint
 from lim2n.envs.types import FloatArray
 
 if TYPE_CHECKING:
-    from lim2n.envs.nav_env import NavEnv
+    from lim2n.envs.state import TaskState
 
 
 @dataclass(frozen=True)
@@ -71,7 +75,7 @@ class TaskMode:
 
     name: ClassVar[str] = ""
 
-    def __init__(self, env: NavEnv, mission: Mission, config: TaskConfig) -> None:
+    def __init__(self, env: TaskState, mission: Mission, config: TaskConfig) -> None:
         self.env = env
         self.mission = mission
         self.config = config
@@ -174,7 +178,7 @@ class Following(TaskMode):
 
     name = "follow"
 
-    def __init__(self, env: NavEnv, mission: Mission, config: TaskConfig) -> None:
+    def __init__(self, env: TaskState, mission: Mission, config: TaskConfig) -> None:
         super().__init__(env, mission, config)
         self.steps = 0
         self.in_band = 0
@@ -212,15 +216,11 @@ class Guiding(TaskMode):
 
     name = "guide"
 
-    def __init__(self, env: NavEnv, mission: Mission, config: TaskConfig) -> None:
+    def __init__(self, env: TaskState, mission: Mission, config: TaskConfig) -> None:
         super().__init__(env, mission, config)
         self.leading = False
-        crowd = env.crowd
-        self.vip_speed = float(crowd.speeds[self.vip_slot])
         # The VIP walks only where the robot takes it.
-        crowd.pinned[self.vip_slot] = True
-        crowd.goals[self.vip_slot] = crowd.positions[self.vip_slot]
-        crowd.speeds[self.vip_slot] = 0.0
+        env.crowd.hold(self.vip_slot)
         self._switch()
 
     def _switch(self) -> None:
@@ -243,11 +243,9 @@ class Guiding(TaskMode):
             # the robot.
             robot = self.env.robot.position
             back = (crowd.positions[i] - robot) / d
-            crowd.goals[i] = robot + back * self.config.follow_band[0]
-            crowd.speeds[i] = self.vip_speed
+            crowd.steer(i, robot + back * self.config.follow_band[0])
         else:
-            crowd.goals[i] = crowd.positions[i]
-            crowd.speeds[i] = 0.0
+            crowd.hold(i)
 
     def update(self) -> None:
         self._switch()

@@ -260,19 +260,9 @@ def load_sb3_policy(model: str | Path, torch_threads: int = 1) -> Policy:
     path = Path(model)
     if not path.is_file():
         raise BridgeError(f"model {path}: no such file (a model.zip from lim2n training)")
-    from lim2n.policies.sac import _import_sb3
+    from lim2n.policies.registry import sb3_policy
 
-    sb3 = _import_sb3()
-    import torch
-
-    torch.set_num_threads(torch_threads)
-    sac = sb3.SAC.load(path, device="cpu")
-
-    def act(obs: Any) -> Any:
-        action, _ = sac.predict(obs, deterministic=True)
-        return action
-
-    return act
+    return sb3_policy(path, torch_threads)
 
 
 def controller_for(

@@ -1,7 +1,7 @@
 """The policy's observation built from real robot data: a LaserScan, odometry, tracked persons.
 
-:class:`NavEnvAdapter` stands in for :class:`~lim2n.envs.nav_env.NavEnv` towards the code
-that turns a state into an observation, so the real robot reuses that code instead of a copy:
+:class:`NavEnvAdapter` is a :class:`~lim2n.envs.state.NavState`, the state the simulator's
+code reads to turn it into an observation, so the real robot reuses that code, not a copy:
 the observation types of :mod:`lim2n.envs.observation`, :func:`~lim2n.envs.merged_scan.merge_scan`
 with the told constraints (:class:`~lim2n.envs.merged_scan.RegionSet`) as virtual obstacles,
 and Task Mode Processing (:data:`~lim2n.envs.tasks.TASK_MODES`) for the goal g^t.
@@ -27,11 +27,10 @@ Example:
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -40,7 +39,6 @@ from lim2n.envs.constraints import (
     Constraint,
     Mission,
     constraints_from,
-    mission_from,
 )
 from lim2n.envs.guidance import Guidance
 from lim2n.envs.lidar import Lidar, LidarConfig
@@ -50,6 +48,10 @@ from lim2n.envs.robot import make_robot
 from lim2n.envs.tasks import TASK_MODES, TaskMode
 from lim2n.envs.types import Array, FloatArray
 from lim2n.envs.world import World
+from lim2n.plan import Plan, PlanError
+
+if TYPE_CHECKING:
+    from lim2n.envs.state import NavState
 
 Frame = Literal["robot", "odom"]
 
@@ -175,8 +177,8 @@ class ScanResampler:
 
 
 class TrackedCrowd:
-    """The tracked persons in the shape Task Mode Processing and the ``pedestrians``
-    observation read from the simulator's crowd (map frame; arrays indexed by slot).
+    """The tracked persons as Task Mode Processing and the ``pedestrians`` observation read
+    a crowd (a :class:`~lim2n.envs.state.TaskCrowd`; map frame, arrays indexed by slot).
 
     The VIP of the mission, once seen, keeps slot 0 (a task mode holds on to its slot) and
     its last seen position while the tracker loses it; ``vip_age`` says for how long.
@@ -216,11 +218,6 @@ class TrackedCrowd:
         self.positions: FloatArray = positions
         self.velocities: FloatArray = velocities
         self.radii: FloatArray = np.full(n, self.radius)
-        # Read and written by the guiding task mode, which steers a simulated VIP; unused here.
-        self.goals: FloatArray = positions.copy()
-        self.speeds: FloatArray = np.zeros(n)
-        self.pinned: np.ndarray = np.zeros(n, dtype=bool)
-        self.routes: list[list[FloatArray]] = [[] for _ in range(n)]
 
     @property
     def vip_age(self) -> float:
@@ -240,6 +237,14 @@ class TrackedCrowd:
     def circles(self) -> FloatArray:
         """The bodies as circles (n, 3): cx, cy, r."""
         return np.concatenate([self.positions, self.radii[:, None]], axis=1)
+
+    # The guiding task mode steers the VIP through these. A real person walks on their own:
+    # the robot guides them by where it drives, and the task reads where they are tracked.
+    def steer(self, slot: int, goal: FloatArray) -> None:
+        """Nothing: a tracked person cannot be told where to walk."""
+
+    def hold(self, slot: int) -> None:
+        """Nothing: a tracked person cannot be told to stop."""
 
 
 @dataclass
@@ -264,31 +269,12 @@ def _rotate(yaw: float, v: FloatArray) -> FloatArray:
     return np.stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]], 1)
 
 
-def parse_plan(
-    plan: Mission | dict[str, Any] | str, via_radius: float = 0.5
-) -> tuple[Mission, tuple[Constraint, ...]]:
-    """The mission and constraints of a ``lim2n parse`` JSON plan (a dict, or its JSON
-    text), or of a :class:`Mission` (no constraints)."""
-    if isinstance(plan, Mission):
-        return plan, ()
-    data: Any = plan
-    if isinstance(plan, str):
-        try:
-            data = json.loads(plan)
-        except json.JSONDecodeError as exc:
-            raise BridgeError(f"mission is not valid JSON ({exc}): {plan[:80]!r}") from exc
-    if not isinstance(data, dict):
-        raise BridgeError(f"mission must be a JSON object (a lim2n parse plan), got {data!r}")
-    mission = mission_from(data, "mission", via_radius)
-    return mission, constraints_from(data.get("constraints"), "mission.constraints")
-
-
 class NavEnvAdapter:
     """A real robot's state presented as the env a policy was trained in.
 
-    It has the attributes the observation types and task modes read from a
-    :class:`~lim2n.envs.nav_env.NavEnv` (``config``, ``scan``, ``real_scan``, ``robot``,
-    ``crowd``, ``lidar``, ``target``, ``goal``, ``np_random``, ``guidance``) and fills them from
+    It is a :class:`~lim2n.envs.state.NavState`, what the observation types and task modes
+    read of a :class:`~lim2n.envs.nav_env.NavEnv` (``config``, ``scan``, ``robot``, ``crowd``,
+    ``lidar``, ``target``, ``goal``, ``np_random``, ``guidance``), and fills it from
     :meth:`update_scan`, :meth:`update_odometry`, :meth:`update_persons` and
     :meth:`set_mission`; :meth:`observe` then gives the observation the policy expects.
     Training-only noise in the observation config (pedestrian position and velocity noise,
@@ -339,7 +325,7 @@ class NavEnvAdapter:
     @classmethod
     def from_run(cls, model: str | Path, **kwargs: Any) -> NavEnvAdapter:
         """The adapter for a trained model, with the env config of its run folder."""
-        from lim2n.evaluation import run_env_config
+        from lim2n.policies.sac import run_env_config
 
         cfg = run_env_config(Path(model))
         if cfg is None:
@@ -378,7 +364,16 @@ class NavEnvAdapter:
     ) -> None:
         """A new mission: a :class:`Mission`, a ``lim2n parse`` plan (dict or JSON text), with
         its constraints (map frame); ``constraints`` replaces the plan's own when given."""
-        mission, told = parse_plan(plan, self.config.task.via_radius)
+        try:
+            told_plan = (
+                Plan.of(plan)
+                if isinstance(plan, Mission)
+                else Plan.from_json(plan, "mission", self.config.task.via_radius)
+            )
+            mission = told_plan.mission()
+        except PlanError as exc:
+            raise BridgeError(str(exc)) from exc
+        told = told_plan.constraints
         if constraints is not None:
             told = constraints_from(constraints, "constraints")
         self.mission = mission
@@ -517,8 +512,7 @@ class NavEnvAdapter:
             raise NotReady(missing)
         assert self.mission is not None
         if self.task is None:
-            env: Any = self  # the adapter has what a task mode reads of a NavEnv
-            self.task = TASK_MODES[self.mission.task](env, self.mission, self.config.task)
+            self.task = TASK_MODES[self.mission.task](self, self.mission, self.config.task)
         else:
             self.task.update()
         self.scan = merge_scan(self.real_scan, self.robot.pose, self._told.segments, self.lidar)
@@ -528,3 +522,8 @@ class NavEnvAdapter:
             if not np.all(np.isfinite(part)):
                 raise NonFiniteInput("the observation has a non-finite value; check the inputs")
         return obs
+
+
+if TYPE_CHECKING:
+    # mypy: the adapter is what task modes and observation types read of an env.
+    _IS_NAV_STATE: type[NavState] = NavEnvAdapter

@@ -13,16 +13,11 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from lim2n.envs.config import EnvConfig
-from lim2n.evaluation import run_episode, summarise
+from lim2n.metrics import OUTCOME_FLAGS, run_episode, summarise
+from lim2n.policies.sb3 import deterministic
 
-FLAGS = {
-    "success": "is_success",
-    "collision": "collision",
-    "collision_pedestrian": "collision_pedestrian",
-    "alpha": "touched_potential_obstacle",
-    "beta": "entered_safety_zone",
-    "gamma": "missed_waypoint",
-}
+# The outcomes logged per training episode (completion without them says little).
+FLAGS = {k: v for k, v in OUTCOME_FLAGS.items() if k != "completed"}
 
 
 class EpisodeStatsCallback(BaseCallback):
@@ -104,11 +99,7 @@ class PeriodicEval(BaseCallback):
         if self._env is None:
             self._env = gym.make("lim2n:lim2n/Nav-v0", config=self.env_config)
         model = self.model
-
-        def act(obs: Any) -> np.ndarray:
-            action, _ = model.predict(obs, deterministic=True)
-            return np.asarray(action)
-
+        act = deterministic(model)
         t0 = time.time()
         runs = [run_episode(self._env, act, self.seed + k) for k in range(self.episodes)]
         summary = summarise(runs)

@@ -19,6 +19,7 @@ import yaml
 
 from lim2n.config import ConfigError, deep_update, load_config, to_dict, with_overrides
 from lim2n.envs.config import EnvConfig
+from lim2n.policies.sb3 import import_sb3, load_sac
 
 
 @dataclass(frozen=True)
@@ -148,23 +149,21 @@ def _git_commit() -> str:
         return "unknown"
 
 
-def _import_sb3() -> Any:
-    try:
-        import stable_baselines3
-        import torch  # noqa: F401
-    except ImportError as exc:
-        raise ImportError(
-            "training needs torch and stable-baselines3: pip install 'lim2n[train]' "
-            "(on a CPU machine install torch==2.13.0 first, see the README)"
-        ) from exc
-    return stable_baselines3
+def run_env_config(model: str | Path) -> EnvConfig | None:
+    """The env config a model was trained with, from its run folder's ``config.yaml`` (beside
+    the model, or one folder up for a checkpoint); None outside a run folder."""
+    path = Path(model)
+    for folder in (path.parent, path.parent.parent):
+        if (folder / "config.yaml").is_file():
+            return TrainConfig.load(folder / "config.yaml").env
+    return None
 
 
 def make_vec_env(cfg: TrainConfig, seed: int | None = None, in_process: bool = False) -> Any:
     """The vectorised training envs (Monitor-wrapped for episode statistics), seeded with
     ``seed`` (default ``cfg.seed``); ``in_process`` forces a DummyVecEnv, whose ``envs`` the
     caller can reach (the planner demonstrations need them)."""
-    _import_sb3()
+    import_sb3()
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -242,7 +241,7 @@ def train(
     ``model.zip``. ``resume`` continues from a checkpoint or model zip inside a run folder.
     ``callbacks`` (SB3 callbacks) run after the run's own.
     """
-    sb3 = _import_sb3()
+    sb3 = import_sb3()
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
@@ -273,7 +272,7 @@ def train(
     env = make_vec_env(cfg)
     loaded: dict[str, Any] = {}
     if start is not None:
-        model = sb3.SAC.load(start, env=env, tensorboard_log=str(run_dir / "tb"))
+        model = load_sac(start, env=env, tensorboard_log=str(run_dir / "tb"))
         replay = replay_buffer_of(start)
         loaded = {"started_from": str(start), "replay_buffer": None}
         if replay.is_file():

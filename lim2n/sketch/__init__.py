@@ -1,8 +1,8 @@
-"""Sketch layer and browser UI: strokes on the map to constraints, and ``lim2n ui``.
+"""Sketch layer: strokes and clicks on the map to constraints, routes and goals.
 
 ``interpret`` reads the DESIGN.md sketch JSON (strokes and clicks in map metres) and returns
-potential obstacles, routes, safety zones and goals. The browser UI (``lim2n.sketch.app``)
-needs the ``ui`` extra and is imported only when used.
+potential obstacles, routes, safety zones and goals; :func:`lim2n.plan.fuse` joins them with
+the parsed instruction. The browser UI that draws them is :mod:`lim2n.ui`.
 """
 
 from lim2n.sketch.strokes import (
@@ -11,7 +11,6 @@ from lim2n.sketch.strokes import (
     SketchItem,
     SketchResult,
     interpret,
-    interpret_sketch,
     interpret_strokes,
     parse_sketch_json,
 )
@@ -22,7 +21,6 @@ __all__ = [
     "SketchItem",
     "SketchResult",
     "interpret",
-    "interpret_sketch",
     "interpret_strokes",
     "parse_sketch_json",
 ]

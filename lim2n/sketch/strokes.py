@@ -37,7 +37,6 @@ from shapely.geometry import LineString, Point, Polygon
 
 from lim2n.envs.constraints import (
     Constraint,
-    Mission,
     PotentialObstacle,
     SafetyZone,
     ViaPoint,
@@ -202,17 +201,6 @@ class SketchResult:
             if i.kind == "route"
             for k, xy in enumerate(i.waypoints)
         )
-
-    def mission(self, radius: float = 0.5) -> Mission:
-        """A goto mission: the clicked goal (or, without a click, the end of the last route)
-        by way of the route waypoints."""
-        via = self.via(radius)
-        goal = self.goal
-        if goal is None:
-            if not via:
-                raise SketchError("the sketch has no goal: click on the map or trace a route")
-            goal, via = via[-1].xy, via[:-1]
-        return Mission("goto", goal=goal, goal_name="sketch goal", via=via)
 
     def to_dict(self) -> dict[str, Any]:
         """``{"items": [...]}``, the ``lim2n sketch`` output."""
@@ -572,16 +560,6 @@ def interpret_strokes(
     return SketchResult(tuple(items))
 
 
-def interpret_sketch(
-    strokes: list[Any],
-    clicks: list[Any],
-    smap: StaticMap,
-    config: SketchConfig | None = None,
-) -> tuple[SketchItem, ...]:
-    """The items of a sketch in drawing order (goals last): ``interpret_strokes(...).items``."""
-    return interpret_strokes(strokes, clicks, smap, config).items
-
-
 __all__ = [
     "ItemKind",
     "SketchConfig",
@@ -589,7 +567,6 @@ __all__ = [
     "SketchItem",
     "SketchResult",
     "interpret",
-    "interpret_sketch",
     "interpret_strokes",
     "parse_sketch_json",
 ]

@@ -1,5 +1,8 @@
 """The browser UI server (FastAPI): the page, the map, sketch/plan/run endpoints, live runs.
 
+``POST /api/plan`` answers the fused plan (:func:`lim2n.plan.fuse`) in the ``lim2n parse``
+shape under ``"plan"``: the same plan ``lim2n plan`` prints for the same text and sketch.
+
 Every body is validated by a pydantic schema with size limits; bodies over the cap get 413
 before they are read; no endpoint takes a file path; every error is a 4xx JSON
 ``{"error": message}`` and the server keeps serving. Runs stream as server-sent events.
@@ -11,6 +14,7 @@ import importlib
 import io
 import tempfile
 import wave
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -24,23 +28,18 @@ try:
 except ImportError as exc:  # pragma: no cover - depends on the install
     raise ImportError("the browser UI needs FastAPI and uvicorn: pip install 'lim2n[ui]'") from exc
 
-from lim2n.sketch.session import (
-    Episode,
-    ParseFn,
-    PlanError,
-    PolicySpec,
-    Runs,
-    TranscribeFn,
-    UIConfig,
-    Unavailable,
-    choice,
-    choices,
-    make_env,
-    map_info,
-    map_picture,
-    tell,
-)
+from lim2n.plan import ParseFn, PlanError
+from lim2n.policies.registry import PolicyRef
 from lim2n.sketch.strokes import SketchError, interpret_strokes
+from lim2n.ui.config import UIConfig, Unavailable
+from lim2n.ui.episode import Episode
+from lim2n.ui.picker import Choice, choice, choices, make_env
+from lim2n.ui.picture import map_info, map_picture
+from lim2n.ui.runs import Runs
+from lim2n.ui.told import Told, tell
+
+TranscribeFn = Callable[[Path, str], str]
+"""``(wav_path, map_name) -> text``."""
 
 MAX_STROKES = 64
 MAX_POINTS = 4000
@@ -142,7 +141,7 @@ class BodyLimit:
 
 
 def _static(name: str) -> str:
-    return resources.files("lim2n.sketch").joinpath("static", name).read_text(encoding="utf-8")
+    return resources.files("lim2n.ui").joinpath("static", name).read_text(encoding="utf-8")
 
 
 def create_app(
@@ -153,13 +152,13 @@ def create_app(
     """The UI app. ``parse`` and ``transcribe`` default to ``lim2n.llm`` (imported when first
     used); tests pass their own."""
     cfg = config or UIConfig()
-    spec = PolicySpec(cfg.policy)
+    policy = PolicyRef(cfg.policy)
     parse_fn: ParseFn = parse or _default_parse
     transcribe_fn: TranscribeFn = transcribe or _default_transcribe
     runs = Runs(cfg.max_runs)
     app = FastAPI(title="lim2n UI", docs_url=None, redoc_url=None, openapi_url=None)
 
-    def _pick(scenario: str) -> Any:
+    def _pick(scenario: str) -> Choice:
         try:
             return choice(scenario, cfg.map)
         except PlanError as exc:
@@ -211,7 +210,7 @@ def create_app(
     @app.get("/api/info")
     def info() -> dict[str, Any]:
         return {
-            "policy": spec.label,
+            "policy": policy.label,
             "map": cfg.map,
             "scenarios": [{"id": c.id, "label": c.label} for c in choices(cfg.map)],
             "limits": {
@@ -250,7 +249,7 @@ def create_app(
             "items": [{**i.to_dict(), "strokes": list(i.strokes)} for i in result.items],
         }
 
-    def _tell(body: PlanBody) -> Any:
+    def _tell(body: PlanBody) -> tuple[Choice, Told]:
         c = _pick(body.scenario)
         try:
             return c, tell(
@@ -275,8 +274,7 @@ def create_app(
             _, told = _tell(body)
         except SketchError as exc:
             return _sketch_error(exc)
-        out: dict[str, Any] = told.to_dict()
-        return out
+        return told.to_dict()
 
     @app.post("/api/run", response_model=None)
     def run(body: RunBody) -> dict[str, Any] | JSONResponse:
@@ -287,9 +285,9 @@ def create_app(
         if told.clarify:
             return {"status": "clarify", **told.to_dict()}
         try:
-            env = make_env(c, spec)
-            policy = None if body.driver == "manual" else spec.make(env)
-            ep = Episode(env, told, policy, body.seed, body.speed, body.driver)
+            env = make_env(c, policy)
+            act = None if body.driver == "manual" else policy.make(env)
+            ep = Episode(env, told, act, body.seed, body.speed, body.driver)
         except ValueError as exc:
             raise HTTPException(422, f"cannot start this run: {exc}") from exc
         runs.add(ep)
@@ -386,7 +384,7 @@ def serve(config: UIConfig, host: str = "127.0.0.1", port: int = 8765) -> None:
 
 def build(config: UIConfig | None = None, **kwargs: Any) -> Any:
     """The app wrapped in the body-size limit, as ``serve`` runs it (for tests and ASGI
-    servers: ``uvicorn 'lim2n.sketch.app:build' --factory``)."""
+    servers: ``uvicorn 'lim2n.ui.app:build' --factory``)."""
     cfg = config or UIConfig()
     return BodyLimit(
         create_app(cfg, **kwargs), cfg.max_body_bytes, cfg.max_audio_bytes, ("/api/transcribe",)

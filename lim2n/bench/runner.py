@@ -1,0 +1,226 @@
+"""The benchmark runner: tests x scenarios x methods, each episode in a worker process.
+
+Methods (names are a public contract, DESIGN.md):
+
+* ``lim2n`` — the trained SAC policy, told the constraints, via points and task parsed from
+  each test's instruction and sketch (the language and sketch layers, or the test's
+  expected plan with ``told: expected``);
+* ``rl_without_ci`` — the same policy told only the target (the goal, or the VIP): no
+  constraints merged, no via points, as the paper's "RL w/o CI";
+* ``planner_with_ci`` — A* on the inflated costmap with the same parsed constraints,
+  tracked by pure pursuit (:class:`lim2n.policies.planner.PlannerWithCI`).
+
+Every episode is scored against the test's ground truth.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+import lim2n  # noqa: F401  (registers the envs)
+from lim2n.config import ConfigError, apply_settings, load_config, with_overrides
+from lim2n.envs.config import EnvConfig
+from lim2n.envs.scenarios import BenchmarkTest, Scenario
+from lim2n.metrics import run_episode
+from lim2n.plan import Plan, make_plan
+from lim2n.policies.registry import PolicyRef
+
+METHODS = ("lim2n", "rl_without_ci", "planner_with_ci")
+SIX_TESTS = ("1", "2", "3", "4", "5", "6")
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """What ``evaluate.py`` runs (``configs/eval/default.yaml``)."""
+
+    scenarios: tuple[str, ...] = ("static", "pedestrian")
+    methods: tuple[str, ...] = METHODS
+    tests: tuple[str, ...] = SIX_TESTS
+    extra_tests: tuple[str, ...] = ("follow", "guide")
+    """Tests reported beside the six (following and guiding)."""
+    episodes: int = 10
+    seed: int = 0
+    model: str = "models/sac_lim2n.zip"
+    """The SAC policy of ``lim2n`` and ``rl_without_ci``."""
+    told: str = "parsed"
+    """``parsed``: constraints from the language and sketch layers; ``expected``: the
+    test's expected plan (an oracle parser)."""
+    parser: str = "rules"
+    """Language backend for ``told: parsed``."""
+    workers: int = 2
+    """Parallel processes."""
+    env: tuple[str, ...] = ()
+    """Dotted ``KEY=VALUE`` changes to the benchmark's env for every method, e.g.
+    ``pedestrians.orca_robot_margin=0`` (plain RVO2 walkers)."""
+
+    def __post_init__(self) -> None:
+        for m in self.methods:
+            if m not in METHODS:
+                raise ValueError(f"unknown method {m!r}; methods: {', '.join(METHODS)}")
+        if self.told not in ("parsed", "expected"):
+            raise ValueError(f"told must be 'parsed' or 'expected', got {self.told!r}")
+        if self.episodes < 1 or self.workers < 1:
+            raise ValueError("episodes and workers must be >= 1")
+        changed = EnvConfig().fixed_changes(apply_settings(EnvConfig(), self.env))
+        if changed:
+            raise ValueError(
+                f"env settings may not change {', '.join(changed)}: those come from the "
+                "policy's own run"
+            )
+
+    @classmethod
+    def load(cls, path: str | Path | None, overrides: dict[str, Any] | None = None) -> EvalConfig:
+        """A config from YAML (or the defaults), with top-level ``overrides`` applied."""
+        return with_overrides(cls() if path is None else load_config(cls, path), overrides)
+
+
+# -- what each method is told ---------------------------------------------------------------
+def parsed_plan(test: BenchmarkTest, map_name: str, parser: str) -> Plan:
+    """The plan the language and sketch layers make of a test's instruction and sketch."""
+    try:
+        plan = make_plan(
+            test.instruction,
+            map_name,
+            test.sketch.get("strokes") or [],
+            test.sketch.get("clicks") or [],
+            backend=parser,
+        )
+    except ImportError as exc:
+        raise ImportError(f"told: parsed: {exc}, or run with --told expected") from exc
+    if plan.clarify:
+        raise ValueError(f"test {test.id}: the parser asks {plan.clarify!r} instead of a plan")
+    return plan
+
+
+def told_options(
+    method: str, test: BenchmarkTest, map_name: str, told: str, parser: str
+) -> dict[str, Any]:
+    """Reset options for ``lim2n/Benchmark-v0``: what ``method`` is told in ``test``."""
+    if told == "expected":
+        plan = Plan.of(test.expected, test.expected_constraints)
+    else:
+        plan = parsed_plan(test, map_name, parser)
+    if method == "rl_without_ci":
+        # The target only, set "in code": no constraints merged, no via points.
+        plan = plan.without_constraint_info()
+    return plan.reset_options()
+
+
+def policy_view(trained: EnvConfig) -> EnvConfig:
+    """The benchmark's env for a policy trained in ``trained``: the policy's control period,
+    robot, lidar and observation layout, and the benchmark's own everything else (the
+    pedestrians' behaviour and the goal tolerance), so every method meets the same people."""
+    return replace(EnvConfig(), **{k: getattr(trained, k) for k in EnvConfig.POLICY_FIELDS})
+
+
+def method_policy(method: str, model: str) -> PolicyRef:
+    """Who drives ``method``: the planner, or the SAC model of ``lim2n`` and ``rl_without_ci``."""
+    return PolicyRef("planner" if method == "planner_with_ci" else model)
+
+
+# -- workers ------------------------------------------------------------------------------
+def _run(job: dict[str, Any]) -> dict[str, Any]:
+    """One episode (in a worker process): returns its outcome and its trajectory."""
+    import torch
+
+    torch.set_num_threads(1)
+    policy = method_policy(job["method"], job["model"])
+    trained = policy.env_config()
+    env_cfg = EnvConfig() if trained is None else policy_view(trained)
+    env = gym.make(
+        "lim2n/Benchmark-v0",
+        scenario=job["scenario"],
+        test=job["test"],
+        config=replace(apply_settings(env_cfg, job["env"]), max_steps=900),
+    )
+    result = run_episode(env, policy.make(env), job["seed"], job["options"], trail=True)
+    result["trail"] = [[round(x, 3), round(y, 3)] for x, y in result["trail"]]
+    env.close()
+    return {**{k: job[k] for k in ("scenario", "method", "test", "episode")}, **result}
+
+
+# -- the run ------------------------------------------------------------------------------
+def jobs(cfg: EvalConfig) -> list[dict[str, Any]]:
+    """Every episode of the run, with what its method is told (parsed once per test)."""
+    out = []
+    for scenario in cfg.scenarios:
+        sc = Scenario.load(scenario)
+        for test_id in (*cfg.tests, *cfg.extra_tests):
+            test = sc.test(test_id)
+            for method in cfg.methods:
+                options = told_options(method, test, sc.map, cfg.told, cfg.parser)
+                for k in range(cfg.episodes):
+                    out.append(
+                        {
+                            "scenario": scenario,
+                            "method": method,
+                            "test": test.id,
+                            "episode": k,
+                            "seed": cfg.seed + k,
+                            "options": options,
+                            "model": cfg.model,
+                            "env": cfg.env,
+                        }
+                    )
+    return out
+
+
+def run_benchmark(cfg: EvalConfig, progress: bool = True) -> list[dict[str, Any]]:
+    """Run every episode of ``cfg`` in ``cfg.workers`` processes; episode results."""
+    if any(m != "planner_with_ci" for m in cfg.methods) and not Path(cfg.model).is_file():
+        raise ConfigError(
+            f"model {cfg.model}: no such file; train one (python train.py) or pass --model"
+        )
+    todo = jobs(cfg)
+    results: list[dict[str, Any]] = []
+    bar = _progress(len(todo), progress)
+    if cfg.workers == 1:
+        for job in todo:
+            results.append(_run(job))
+            bar(1)
+    else:
+        with mp.get_context("spawn").Pool(cfg.workers) as pool:
+            for res in pool.imap_unordered(_run, todo, chunksize=1):
+                results.append(res)
+                bar(1)
+    bar(0, close=True)
+    key = {m: i for i, m in enumerate(METHODS)}
+    order = {s: i for i, s in enumerate(cfg.scenarios)}
+    results.sort(
+        key=lambda r: (
+            order[r["scenario"]],
+            key[r["method"]],
+            order_of_test(r["test"]),
+            r["episode"],
+        )
+    )
+    return results
+
+
+def _progress(total: int, enabled: bool) -> Callable[..., None]:
+    if not enabled:
+        return lambda n, close=False: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, unit="ep", desc="benchmark")
+
+    def update(n: int, close: bool = False) -> None:
+        bar.update(n)
+        if close:
+            bar.close()
+
+    return update
+
+
+def order_of_test(t: str) -> tuple[int, str]:
+    """Sort key of test ids: the numbered tests in order, then the named ones."""
+    return (int(t), "") if t.isdigit() else (99, t)
+
+
+__all__ = ["METHODS", "SIX_TESTS", "EvalConfig", "jobs", "run_benchmark", "told_options"]

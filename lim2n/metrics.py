@@ -1,0 +1,146 @@
+"""Episode metrics: one episode's outcome from the env's ``info``, and rates over episodes.
+
+This is the one place that maps the env's ``info`` flags to the paper's outcomes (success,
+collision, and the failures alpha, beta, gamma): the benchmark, the held-out evaluation of
+training, ``evaluate.py --policy`` and the browser UI all read them from here. It sits below
+the policies: it runs any callable from observation to action, and imports no policy.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+Policy = Callable[[Any], np.ndarray]
+"""Observation in, action out."""
+
+OUTCOME_FLAGS: dict[str, str] = {
+    "success": "is_success",
+    "completed": "task_completed",
+    "collision": "collision",
+    "collision_pedestrian": "collision_pedestrian",
+    "alpha": "touched_potential_obstacle",
+    "beta": "entered_safety_zone",
+    "gamma": "missed_waypoint",
+}
+"""Outcome name -> the ``info`` key it is read from (episode-cumulative flags)."""
+
+FAILURES: dict[str, str] = {
+    "alpha": "touched a potential obstacle (α)",
+    "beta": "entered a safety zone (β)",
+    "gamma": "missed a point to pass (γ)",
+}
+"""The paper's three failure reasons, as a person reads them."""
+
+RATE_KEYS = (
+    "success",
+    "completed",
+    "collision",
+    "collision_pedestrian",
+    "alpha",
+    "beta",
+    "gamma",
+    "timeout",
+)
+"""The per-episode flags that :func:`summarise` turns into rates."""
+
+
+def outcome(info: Mapping[str, Any], truncated: bool) -> dict[str, bool]:
+    """The outcome flags of an episode from its last ``info``: :data:`OUTCOME_FLAGS` and
+    ``timeout`` (truncated without a collision)."""
+    flags = {name: bool(info[key]) for name, key in OUTCOME_FLAGS.items()}
+    flags["timeout"] = bool(truncated and not flags["collision"])
+    return flags
+
+
+def reason(flags: Mapping[str, bool], stopped: bool = False) -> str:
+    """Why an episode ended, in words, from its :func:`outcome` flags."""
+    if stopped:
+        return "stopped"
+    if flags["success"]:
+        return "task completed"
+    if flags["collision"]:
+        return "collision with a " + (
+            "person" if flags["collision_pedestrian"] else "laser-visible obstacle"
+        )
+    if flags["completed"]:
+        return "reached the goal but " + ", ".join(
+            label for key, label in FAILURES.items() if flags[key]
+        )
+    if flags["timeout"]:
+        return "timed out"
+    return "ended"
+
+
+def run_episode(
+    env: gym.Env[Any, Any],
+    act: Policy,
+    seed: int | None = None,
+    options: dict[str, Any] | None = None,
+    trail: bool = False,
+) -> dict[str, Any]:
+    """One episode of ``act`` in ``env``: the outcome, the failure flags, the path, and the
+    social and following metrics; with ``trail``, also the robot's positions ``[[x, y], ...]``
+    from the start on. Everything is read from ``info``, so any env with the keys of
+    ``lim2n/Nav-v0``'s info works."""
+    obs, info = env.reset(seed=seed, options=options)
+    steps, intrusions = 0, 0
+    min_ped = math.inf
+    vip: list[float] = []
+    positions = [list(info["pose"][:2])]
+    truncated = False
+    while True:
+        obs, _, terminated, truncated, info = env.step(act(obs))
+        steps += 1
+        if trail:
+            positions.append(list(info["pose"][:2]))
+        min_ped = min(min_ped, float(info["pedestrian_distance"]))
+        intrusions += bool(info["personal_space_intrusion"])
+        if math.isfinite(info["vip_distance"]):
+            vip.append(float(info["vip_distance"]))
+        if terminated or truncated:
+            break
+    result: dict[str, Any] = {
+        "seed": seed,
+        "task": info["task"],
+        **outcome(info, truncated),
+        "time_s": steps * float(env.get_wrapper_attr("config").dt),
+        "path_m": float(info["path_length"]),
+        "min_pedestrian_distance": min_ped,
+        "intrusion_share": intrusions / steps,
+        "follow_band_fraction": float(info["follow_band_fraction"]),
+        "mean_vip_distance": float(np.mean(vip)) if vip else None,
+    }
+    if trail:
+        result["trail"] = positions
+    return result
+
+
+def summarise(episodes: list[dict[str, Any]]) -> dict[str, Any]:
+    """Rates in [0, 1] over ``episodes``, and time and path length of the successful ones."""
+    n = len(episodes)
+    out: dict[str, Any] = {"episodes": n}
+    for key in RATE_KEYS:
+        out["success_rate" if key == "success" else key] = (
+            sum(e[key] for e in episodes) / n if n else 0.0
+        )
+    ok = [e for e in episodes if e["success"]]
+    out["time_to_goal_s"] = float(np.mean([e["time_s"] for e in ok])) if ok else None
+    out["path_length_m"] = float(np.mean([e["path_m"] for e in ok])) if ok else None
+    return out
+
+
+__all__ = [
+    "FAILURES",
+    "OUTCOME_FLAGS",
+    "RATE_KEYS",
+    "Policy",
+    "outcome",
+    "reason",
+    "run_episode",
+    "summarise",
+]
