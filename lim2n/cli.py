@@ -136,7 +136,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", default="out/demo.gif", help="output .gif or .png path")
     demo.add_argument("--seed", type=int, default=5, help="episode seed")
     demo.add_argument(
-        "--policy", choices=["gap", "random"], default="gap", help="who drives (default: gap)"
+        "--policy",
+        default="gap",
+        help="who drives: planner, gap, random or an SB3 SAC .zip (default: gap)",
     )
     demo.add_argument("--config", default=None, help="env config YAML (default: built-in)")
     demo.add_argument("--max-steps", type=int, default=400, help="episode step limit")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -10,7 +11,8 @@ import numpy as np
 from PIL import Image
 
 import lim2n  # noqa: F401  (registers the envs)
-from lim2n.policies import GapFollower
+from lim2n.envs.config import EnvConfig
+from lim2n.policies.registry import PolicyRef
 
 
 def run_demo(
@@ -21,17 +23,23 @@ def run_demo(
     max_steps: int = 400,
     frame_stride: int = 2,
 ) -> str:
-    """Run one episode of ``lim2n/Nav-v0`` and write its frames to ``out``; return a summary."""
+    """Run one episode of ``lim2n/Nav-v0`` driven by ``policy`` (a registry name or an SB3
+    SAC ``.zip``, in the env of its run folder) and write its frames to ``out``; return a
+    summary."""
     if out.suffix.lower() not in (".gif", ".png"):
         raise ValueError(f"--out must end in .gif or .png, got {out}")
-    cfg: dict[str, Any] | str = config or {"max_steps": max_steps}
+    ref = PolicyRef(policy)
+    trained = ref.env_config()
+    cfg: EnvConfig | dict[str, Any] | str = config or (
+        {"max_steps": max_steps} if trained is None else replace(trained, max_steps=max_steps)
+    )
     env = gym.make("lim2n/Nav-v0", config=cfg, render_mode="rgb_array")
-    driver = GapFollower.for_env(env) if policy == "gap" else None
+    act = ref.make(env)
     obs, info = env.reset(seed=seed)
     frames = [env.render()]
     total, steps = 0.0, 0
     while True:
-        action = driver(obs) if driver else env.action_space.sample()
+        action = act(obs)
         obs, reward, terminated, truncated, info = env.step(action)
         total += float(reward)
         steps += 1
@@ -39,7 +47,7 @@ def run_demo(
             frames.append(env.render())
         if terminated or truncated:
             break
-    dt = float(env.unwrapped.config.dt)  # type: ignore[attr-defined]
+    dt = float(env.get_wrapper_attr("config").dt)
     env.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     images = [Image.fromarray(np.asarray(f)) for f in frames if f is not None]

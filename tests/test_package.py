@@ -62,3 +62,9 @@ def test_from_dict_converts_and_rejects() -> None:
         from_dict(Outer, {"steps": True})
     with pytest.raises(ConfigError, match=r"inner\.names\[1\]: expected a string"):
         from_dict(Outer, {"inner": {"names": ["a", 3]}})
+
+
+def test_demo_takes_any_registered_policy(tmp_path: Path) -> None:
+    out = tmp_path / "demo.png"
+    assert main(["demo", "--out", str(out), "--policy", "planner", "--max-steps", "20"]) == 0
+    assert out.is_file()

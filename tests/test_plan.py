@@ -198,3 +198,22 @@ def test_ui_cli_and_benchmark_give_the_same_plan(
     assert r.json()["plan"] == cli
     if cli["clarify"] is None:
         assert _benchmark_plan(text, sketch) == cli
+
+
+def test_the_browser_runs_to_the_click_while_avoiding_the_carpet() -> None:
+    pytest.importorskip("fastapi")
+    from fastapi.testclient import TestClient
+
+    from lim2n.ui.app import build
+
+    client = TestClient(build())
+    r = client.post(
+        "/api/run",
+        json={"instruction": "avoid the carpet", "clicks": [[9.0, 6.4]], "speed": 0},
+    )
+    data = r.json()
+    assert r.status_code == 200 and data["status"] == "started", data
+    assert data["mission"]["goal"]["xy"] == [9.0, 6.4]
+    told = {(t["source"], t["kind"], t["name"]) for t in data["told"]}
+    assert ("text", "potential_obstacle", "carpet") in told
+    assert told == {("text", "potential_obstacle", "carpet"), ("sketch", "goal", "goal")}

@@ -42,6 +42,7 @@ def _trajectory_figures(results: list[dict[str, Any]], out: Path) -> None:
     import cv2
 
     from lim2n.envs.render import Renderer
+    from lim2n.envs.scenarios import BenchmarkEnv
 
     colours = {
         "lim2n": (0, 140, 255),
@@ -56,7 +57,8 @@ def _trajectory_figures(results: list[dict[str, Any]], out: Path) -> None:
                 "lim2n/Benchmark-v0", scenario=scenario, test=test, render_mode="rgb_array"
             )
             env.reset(seed=0)
-            u: Any = env.unwrapped
+            u = env.unwrapped
+            assert isinstance(u, BenchmarkEnv)
             # The scene without rays: hazards, what was told, start and goal.
             renderer = Renderer(u.world, replace(u.config.render, ray_stride=10**6, trail=False))
             img = renderer.draw(u)[:, :, ::-1].copy()
