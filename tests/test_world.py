@@ -44,7 +44,7 @@ def test_rectangle_object_with_yaw(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ("objects: []\n", "missing 'size"),
+        ("objects: []\n", "missing 'size.*no walls, regions, objects"),
         ("size: [4, -1]\n", "size must be positive"),
         ("size: [4, 4]\nsize2: 1\n", "unknown top-level key 'size2'"),
         (

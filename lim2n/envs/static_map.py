@@ -1,28 +1,38 @@
-"""Static maps from YAML: walls and objects in metres, with errors that name the field.
+"""Static maps from YAML: walls, objects, regions and occupancy grids, errors naming the field.
 
 No numba and no OpenCV here, so the language and sketch layers load a map quickly.
 
-A map file (metres, map frame, origin at the lower-left corner) looks like::
+A map file (format v2; metres, map frame) looks like::
 
     name: apartment
-    size: [10.0, 8.0]            # width along x, height along y; walls enclose this rectangle
+    size: [10.0, 8.0]            # optional: width along x, height along y from (0, 0)
     walls:                       # open polylines (thin partitions)
       - [[6.0, 8.0], [6.0, 5.6]]
+    occupancy: flat.yaml         # optional: a Nav2 map_server map as the static geometry
     objects:                     # the same entries as the semantic map of lim2n.llm
       - {name: sofa, center: [1.4, 6.9], size: [2.0, 0.9], yaw: 0.0, aliases: [couch]}
       - {name: counter, polygon: [[6.5, 7.3], [8.1, 7.3], [8.1, 8.0], [6.5, 8.0]]}
       - {name: carpet, center: [2.5, 4.0], size: [2.0, 1.4], laser_visible: false}
+    regions:                     # optional: named areas, not obstacles, unseen by the laser
+      - {name: kitchen, polygon: [[6, 5.6], [10, 5.6], [10, 8], [6, 8]], aliases: [cooking area]}
     people:                      # optional, used by the language layer
       - {name: Robin, id: 5}
 
-Laser-visible objects and walls are what the lidar sees and the robot collides with;
-objects with ``laser_visible: false`` (carpets, puddles) are on the map but invisible to
-the laser and are not obstacles to the physics.
+The map is the rectangle ``origin`` .. ``origin + (width, height)``, enclosed by walls:
+``size`` gives it from (0, 0); without it, it is the occupancy grid's extent, else the bounds
+of the walls, regions and objects (objects alone get 1 m of room around them). A Nav2
+``map_server`` YAML (``image``, ``resolution``, ``origin``, ...) loads as a map by itself.
+
+Laser-visible objects, walls and the grid's occupied and unknown cells are what the lidar
+sees and the robot collides with; objects with ``laser_visible: false`` (carpets, puddles)
+and regions are on the map but invisible to the laser and are not obstacles to the physics.
+On an occupancy map a laser-visible object is already in the grid, so it only names a place.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +42,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from lim2n.config import ConfigError, check_keys, load_yaml
+from lim2n.envs.occupancy import GridError, OccupancyGrid, is_nav2_map
 from lim2n.envs.types import FloatArray
 
 
@@ -85,6 +96,22 @@ class MapObject:
 
 
 @dataclass(frozen=True)
+class Region:
+    """A named area (a room, a zone): a place to go to or be in, not an obstacle, unseen by the
+    laser and no hazard."""
+
+    name: str
+    polygon: FloatArray
+    """Corners (k, 2) in m, counter-clockwise."""
+    aliases: tuple[str, ...] = ()
+
+    @property
+    def shape(self) -> Polygon:
+        """The area as a shapely polygon."""
+        return Polygon(self.polygon)
+
+
+@dataclass(frozen=True)
 class Person:
     """A person the language layer may name ("follow Robin" means the pedestrian with this id)."""
 
@@ -94,7 +121,8 @@ class Person:
 
 @dataclass(frozen=True)
 class StaticMap:
-    """The fixed part of a world: an enclosed rectangle with walls and objects."""
+    """The fixed part of a world: an enclosed rectangle with walls, objects, regions and,
+    on a robot's own map, an occupancy grid."""
 
     name: str
     width: float
@@ -103,10 +131,27 @@ class StaticMap:
     objects: tuple[MapObject, ...] = ()
     people: tuple[Person, ...] = ()
     source: str = "<dict>"
+    origin: tuple[float, float] = (0.0, 0.0)
+    """Map-frame coordinates of the rectangle's lower-left corner, in m."""
+    regions: tuple[Region, ...] = ()
+    grid: OccupancyGrid | None = None
+    """The static geometry of a Nav2 map (None on a map of walls and objects)."""
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """``(x_min, y_min, x_max, y_max)`` in m."""
+        x0, y0 = self.origin
+        return x0, y0, x0 + self.width, y0 + self.height
+
+    def contains(self, x: float, y: float) -> bool:
+        """Whether map point (x, y) lies inside the map's rectangle."""
+        x0, y0, x1, y1 = self.bounds
+        return x0 <= x <= x1 and y0 <= y <= y1
 
     @classmethod
     def load(cls, name_or_path: str | Path) -> StaticMap:
-        """Load a built-in map by name (see :func:`builtin_maps`) or a YAML file by path."""
+        """Load a built-in map by name (see :func:`builtin_maps`), a map YAML file or a Nav2
+        ``map_server`` YAML file by path."""
         p = Path(name_or_path)
         if p.suffix not in (".yaml", ".yml") and (MAPS_DIR / f"{name_or_path}.yaml").is_file():
             p = MAPS_DIR / f"{name_or_path}.yaml"
@@ -122,33 +167,74 @@ class StaticMap:
         return cls.from_dict(data, source=str(p))
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "<dict>") -> StaticMap:
-        """Build and validate a map from plain data; errors name ``source``, entry and field."""
+    def from_grid(cls, grid: OccupancyGrid, name: str = "", **named: Any) -> StaticMap:
+        """A map whose static geometry is ``grid``; ``named`` (``objects``, ``regions``,
+        ``people`` as plain data) names things on it."""
+        data = {"name": name or Path(grid.source).stem, **named}
+        return cls.from_dict(data, source=grid.source, grid=grid)
+
+    @classmethod
+    def from_dict(
+        cls, data: Any, source: str = "<dict>", grid: OccupancyGrid | None = None
+    ) -> StaticMap:
+        """Build and validate a map from plain data; errors name ``source``, entry and field.
+        A Nav2 map YAML's fields load its grid (relative to ``source``'s folder)."""
+        folder = Path(source).parent
+        try:
+            if is_nav2_map(data):
+                grid = OccupancyGrid.from_nav2(data, folder, source)
+                data = {"name": Path(source).stem}
+            elif isinstance(data, dict) and data.get("occupancy") is not None:
+                ref = data["occupancy"]
+                if not isinstance(ref, str):
+                    raise MapError(
+                        f"{source}: occupancy: expected a Nav2 map YAML path, got {ref!r}"
+                    )
+                path = Path(ref) if Path(ref).is_absolute() else folder / ref
+                if not path.is_file():
+                    raise MapError(f"{source}: occupancy: {str(path)!r}: no such file")
+                grid = OccupancyGrid.load(path)
+        except GridError as exc:
+            raise MapError(str(exc)) from exc
         if not isinstance(data, dict):
             raise MapError(f"{source}: a map file must be a mapping with 'size' and 'objects'")
-        known = {"name", "size", "walls", "objects", "people", "resolution"}
+        known = {"name", "size", "walls", "objects", "regions", "people", "occupancy", "resolution"}
         check_keys(data, known, source, MapError, "top-level key")
-        if "size" not in data:
-            raise MapError(f"{source}: missing 'size: [width, height]' (metres)")
-        width, height = _pair(data["size"], f"{source}: size")
-        if width <= 0 or height <= 0:
-            raise MapError(f"{source}: size must be positive, got {[width, height]}")
-        walls = []
-        for i, wall in enumerate(data.get("walls") or []):
-            pts = _points(wall, f"{source}: walls[{i}]", min_points=2)
-            _check_inside(pts, width, height, f"{source}: walls[{i}]")
-            walls.append(pts)
-        objects = []
-        names: set[str] = set()
-        for i, entry in enumerate(data.get("objects") or []):
-            obj = _map_object(entry, f"{source}: objects[{i}]")
-            if obj.name in names:
-                raise MapError(f"{source}: objects[{i}]: name {obj.name!r} is used twice")
-            names.add(obj.name)
-            _check_inside(obj.polygon, width, height, f"{source}: objects[{i}] ({obj.name})")
-            objects.append(obj)
+        walls = [
+            _points(wall, f"{source}: walls[{i}]", min_points=2)
+            for i, wall in enumerate(_entries(data, "walls", source))
+        ]
+        objects = [
+            _map_object(entry, f"{source}: objects[{i}]")
+            for i, entry in enumerate(_entries(data, "objects", source))
+        ]
+        regions = [
+            _region(entry, f"{source}: regions[{i}]")
+            for i, entry in enumerate(_entries(data, "regions", source))
+        ]
+        seen: dict[str, str] = {}
+        named: list[tuple[str, Sequence[MapObject | Region]]] = [
+            ("objects", objects),
+            ("regions", regions),
+        ]
+        for kind, things in named:
+            for i, thing in enumerate(things):
+                where = f"{source}: {kind}[{i}]"
+                if thing.name in seen:
+                    raise MapError(
+                        f"{where}: name {thing.name!r} is used twice ({seen[thing.name]})"
+                    )
+                seen[thing.name] = where
+        origin, width, height = _extent(data, source, grid, walls, objects, regions)
+        for i, pts in enumerate(walls):
+            _check_inside(pts, origin, width, height, f"{source}: walls[{i}]")
+        for kind, things in named:
+            for i, thing in enumerate(things):
+                _check_inside(
+                    thing.polygon, origin, width, height, f"{source}: {kind}[{i}] ({thing.name})"
+                )
         people = []
-        for i, entry in enumerate(data.get("people") or []):
+        for i, entry in enumerate(_entries(data, "people", source)):
             where = f"{source}: people[{i}]"
             if not isinstance(entry, dict) or set(entry) - {"name", "id"} or "id" not in entry:
                 raise MapError(f"{where}: expected {{name: str, id: int}}, got {entry!r}")
@@ -163,24 +249,41 @@ class StaticMap:
             objects=tuple(objects),
             people=tuple(people),
             source=source,
+            origin=origin,
+            regions=tuple(regions),
+            grid=grid,
         )
 
     def boundary_segments(self) -> FloatArray:
         """The four walls enclosing the map rectangle, as segments (4, 4)."""
+        x0, y0 = self.origin
         return polygon_segments(
-            rectangle((self.width / 2, self.height / 2), (self.width, self.height))
+            rectangle((x0 + self.width / 2, y0 + self.height / 2), (self.width, self.height))
         )
 
     def segments(self) -> FloatArray:
-        """All laser-visible geometry (boundary, walls, visible objects) as segments (m, 4)."""
+        """All laser-visible geometry (boundary, walls, visible objects, the grid's blocked
+        cells) as segments (m, 4)."""
         parts = [self.boundary_segments()]
         parts += [polyline_segments(w) for w in self.walls]
-        parts += [polygon_segments(o.polygon) for o in self.objects if o.laser_visible]
+        parts += [polygon_segments(p) for p in self.obstacle_polygons()]
+        if self.grid is not None:
+            parts.append(self.grid.segments())
         return np.ascontiguousarray(np.concatenate(parts, axis=0))
 
     def obstacle_polygons(self) -> list[FloatArray]:
-        """Footprints of laser-visible objects (k, 2), e.g. for a planner or for ORCA."""
+        """Footprints of laser-visible objects (k, 2), e.g. for a planner or for ORCA; none on
+        an occupancy map, whose grid already holds them."""
+        if self.grid is not None:
+            return []
         return [o.polygon for o in self.objects if o.laser_visible]
+
+    def region(self, name: str) -> Region:
+        """The region called ``name`` (or with that alias)."""
+        for r in self.regions:
+            if name == r.name or name in r.aliases:
+                return r
+        raise KeyError(f"no region {name!r} on map {self.name!r}")
 
     def object(self, name: str) -> MapObject:
         """The object called ``name`` (or with that alias)."""
@@ -215,36 +318,74 @@ def _points(v: Any, where: str, min_points: int) -> FloatArray:
     return np.array([_pair(p, f"{where}[{i}]") for i, p in enumerate(v)], dtype=np.float64)
 
 
-def _check_inside(pts: FloatArray, width: float, height: float, where: str) -> None:
+def _check_inside(
+    pts: FloatArray, origin: tuple[float, float], width: float, height: float, where: str
+) -> None:
     tol = 1e-6
+    x0, y0 = origin
     bad = (
-        (pts[:, 0] < -tol)
-        | (pts[:, 0] > width + tol)
-        | (pts[:, 1] < -tol)
-        | (pts[:, 1] > height + tol)
+        (pts[:, 0] < x0 - tol)
+        | (pts[:, 0] > x0 + width + tol)
+        | (pts[:, 1] < y0 - tol)
+        | (pts[:, 1] > y0 + height + tol)
     )
     if bad.any():
         x, y = pts[np.argmax(bad)]
         raise MapError(
-            f"{where}: point ({x:g}, {y:g}) lies outside the map (0..{width:g} x 0..{height:g} m)"
+            f"{where}: point ({x:g}, {y:g}) lies outside the map "
+            f"({x0:g}..{x0 + width:g} x {y0:g}..{y0 + height:g} m)"
         )
 
 
-def _map_object(entry: Any, where: str) -> MapObject:
-    known = {"name", "center", "size", "yaw", "polygon", "aliases", "laser_visible"}
-    if not isinstance(entry, dict):
-        raise MapError(f"{where}: expected a mapping with name and center/size or polygon")
-    check_keys(entry, known, where, MapError, "field")
-    name = entry.get("name")
-    if not isinstance(name, str) or not name.strip():
-        raise MapError(f"{where}: 'name' must be a non-empty string, got {name!r}")
-    where = f"{where} ({name})"
-    aliases = entry.get("aliases") or []
-    if not isinstance(aliases, list) or not all(isinstance(a, str) for a in aliases):
-        raise MapError(f"{where}.aliases: expected a list of strings, got {aliases!r}")
-    visible = entry.get("laser_visible", True)
-    if not isinstance(visible, bool):
-        raise MapError(f"{where}.laser_visible: expected true or false, got {visible!r}")
+OBJECTS_ONLY_MARGIN = 1.0
+"""Room in m around the objects of a map that has nothing else to bound it."""
+
+
+def _extent(
+    data: dict[str, Any],
+    source: str,
+    grid: OccupancyGrid | None,
+    walls: list[FloatArray],
+    objects: list[MapObject],
+    regions: list[Region],
+) -> tuple[tuple[float, float], float, float]:
+    """``(origin, width, height)`` of the map's rectangle."""
+    if "size" in data:
+        if grid is not None:
+            raise MapError(f"{source}: size: an occupancy map's size is its grid's; drop 'size'")
+        width, height = _pair(data["size"], f"{source}: size")
+        if width <= 0 or height <= 0:
+            raise MapError(f"{source}: size must be positive, got {[width, height]}")
+        return (0.0, 0.0), width, height
+    if grid is not None:
+        return grid.origin, grid.width, grid.height
+    outline = [*walls, *(r.polygon for r in regions)]
+    margin = 0.0 if outline else OBJECTS_ONLY_MARGIN
+    pts = [*outline, *(o.polygon for o in objects)]
+    if not pts:
+        raise MapError(
+            f"{source}: missing 'size: [width, height]' (metres), and no walls, regions, "
+            "objects or occupancy grid to take the bounds from"
+        )
+    every = np.concatenate(pts, axis=0)
+    lo = every.min(axis=0) - margin
+    hi = every.max(axis=0) + margin
+    width, height = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+    if width <= 0 or height <= 0:
+        raise MapError(f"{source}: the walls, regions and objects span no area to move in")
+    return (float(lo[0]), float(lo[1])), width, height
+
+
+def _entries(data: dict[str, Any], key: str, source: str) -> list[Any]:
+    value = data.get(key) or []
+    if not isinstance(value, list):
+        raise MapError(f"{source}: {key}: expected a list, got {type(value).__name__}")
+    return value
+
+
+def _area(entry: dict[str, Any], where: str) -> tuple[FloatArray, Any, Any, float]:
+    """Corners (counter-clockwise), center, size and yaw of an entry's ``polygon`` or
+    ``center`` + ``size`` (+ ``yaw``)."""
     yaw = _number(entry.get("yaw", 0.0), f"{where}.yaw")
     center = size = None
     if "polygon" in entry:
@@ -267,6 +408,39 @@ def _map_object(entry: Any, where: str) -> MapObject:
     pts = np.asarray(
         shapely.geometry.polygon.orient(poly, 1.0).exterior.coords[:-1], dtype=np.float64
     )
+    return pts, center, size, yaw
+
+
+def _named(entry: Any, where: str, known: set[str]) -> tuple[str, str, tuple[str, ...]]:
+    """The checked ``name`` and ``aliases`` of a map entry, and ``where`` with the name."""
+    if not isinstance(entry, dict):
+        raise MapError(f"{where}: expected a mapping with name and center/size or polygon")
+    check_keys(entry, known, where, MapError, "field")
+    name = entry.get("name")
+    if not isinstance(name, str) or not name.strip():
+        raise MapError(f"{where}: 'name' must be a non-empty string, got {name!r}")
+    where = f"{where} ({name})"
+    aliases = entry.get("aliases") or []
+    if not isinstance(aliases, list) or not all(isinstance(a, str) for a in aliases):
+        raise MapError(f"{where}.aliases: expected a list of strings, got {aliases!r}")
+    return name, where, tuple(aliases)
+
+
+def _region(entry: Any, where: str) -> Region:
+    name, where, aliases = _named(
+        entry, where, {"name", "center", "size", "yaw", "polygon", "aliases"}
+    )
+    pts, *_ = _area(entry, where)
+    return Region(name=name, polygon=pts, aliases=aliases)
+
+
+def _map_object(entry: Any, where: str) -> MapObject:
+    known = {"name", "center", "size", "yaw", "polygon", "aliases", "laser_visible"}
+    name, where, aliases = _named(entry, where, known)
+    visible = entry.get("laser_visible", True)
+    if not isinstance(visible, bool):
+        raise MapError(f"{where}.laser_visible: expected true or false, got {visible!r}")
+    pts, center, size, yaw = _area(entry, where)
     return MapObject(
         name=name,
         polygon=pts,
