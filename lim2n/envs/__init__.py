@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from lim2n.envs.config import EnvConfig, ObservationConfig, RenderConfig, RewardConfig
     from lim2n.envs.lidar import Lidar, LidarConfig, cast_rays
-    from lim2n.envs.nav_env import NavEnv, StepOutcome
+    from lim2n.envs.nav_env import NavEnv, ResetError, StepOutcome
     from lim2n.envs.observation import ObservationType, register_observation
     from lim2n.envs.pedestrian_model import PedestrianBatch, PedestrianModel
     from lim2n.envs.robot import RobotConfig, UnicycleRobot
@@ -29,6 +29,7 @@ _WHERE = {
     "LidarConfig": "lidar",
     "cast_rays": "lidar",
     "NavEnv": "nav_env",
+    "ResetError": "nav_env",
     "StepOutcome": "nav_env",
     "NavState": "state",
     "RenderState": "state",
@@ -58,6 +59,7 @@ __all__ = [
     "PedestrianModel",
     "RenderConfig",
     "RenderState",
+    "ResetError",
     "RewardConfig",
     "RobotConfig",
     "StaticMap",

@@ -34,10 +34,25 @@ from lim2n.envs.robot import make_robot
 from lim2n.envs.static_map import rectangle
 from lim2n.envs.tasks import TASK_MODES, TaskMode
 from lim2n.envs.types import Array, FloatArray
-from lim2n.envs.world import World
+from lim2n.envs.world import FreeSpaceError, World
 
 if TYPE_CHECKING:
     from lim2n.envs.state import NavState, RenderState
+
+
+class ResetError(RuntimeError):
+    """A random reset found no layout of this map where the start, the goal and the people
+    fit, in :attr:`NavEnv.reset_attempts` draws; the message names the map, the seed, what
+    did not fit and which setting to change."""
+
+
+class _Unplaced(FreeSpaceError):
+    """One draw of a reset could not place ``what`` (the start, the goal)."""
+
+    def __init__(self, what: str, reason: str) -> None:
+        super().__init__(f"{what}: {reason}")
+        self.what = what
+        self.reason = reason
 
 
 @dataclass(frozen=True)
@@ -163,7 +178,11 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     ``lim2n parse`` JSON shape); ``constraints`` (what the robot is told: objects or DESIGN.md
     dicts); ``hazards`` and ``checkpoints`` (the ground truth scored, by default what it was
     told); ``pedestrians`` (scenario people: ``{id, position, route, policy, speed, loop}``);
-    ``obstacles`` (extra laser-visible polygons); ``randomize_obstacles: bool``.
+    ``obstacles`` (extra laser-visible polygons); ``randomize_obstacles: bool``. What the
+    options leave random is drawn again, random obstacles included, when it does not fit the
+    map (up to ``reset_attempts`` layouts, all from the seeded generator, so a seed still gives
+    one episode); then :class:`ResetError` says what to change. A pinned start or goal that is
+    not free space fails at once.
 
     ## Version history
     * v0: initial release.
@@ -183,6 +202,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012
+    reset_attempts = 20
+    """Layouts (random obstacles, start, goal, constraints, people) a reset draws before it
+    gives up with :class:`ResetError`; a seed whose first draw fits gets that one."""
 
     def __init__(
         self,
@@ -224,6 +246,10 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.observation_space = self.observation_type.space()
         self.action_space = self.robot.action_space()
         self._renderer: Any = None
+        # Which seed this episode's generator came from, for ResetError's message.
+        self._seeded_rng: np.random.Generator | None = None
+        self._seed: int | None = None
+        self._resets_since_seed = 0
 
     @property
     def _uses_guidance(self) -> bool:
@@ -303,12 +329,17 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         rng = self.np_random
         min_distance = self.config.world.start_goal_min_distance if near_to is not None else 0.0
         for _ in range(100):
-            xy = self.world.sample_free(rng, clearance, near_to=near_to, min_distance=min_distance)
+            try:
+                xy = self.world.sample_free(
+                    rng, clearance, near_to=near_to, min_distance=min_distance
+                )
+            except FreeSpaceError as exc:
+                raise _Unplaced(f"the {what}", str(exc)) from exc
             if all(point_polygon_distance(xy[0], xy[1], p) > clearance for p in regions):
                 return xy
-        raise ValueError(
-            f"could not sample a {what} off the given constraints in 100 tries; give "
-            f"reset option {what} explicitly"
+        raise _Unplaced(
+            f"the {what}",
+            f"100 free points drawn were all within {clearance:.2f} m of the given constraints",
         )
 
     def _sample_goal(
@@ -525,15 +556,34 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             )
             for p in options.get("obstacles") or []
         ]
-        self.world.reset(
-            self.np_random,
-            randomize=bool(randomize),
-            extra=extra,
-            keep_clear=_pinned_points(options),
-            keep_distance=self.robot.radius + 0.3,
-        )
-        self._reset_task(options)
-        self._reset_crowd(options)
+        self._note_seed()
+        failed: dict[str, int] = {}
+        last = ""
+        for _ in range(max(1, self.reset_attempts)):
+            # The random obstacles are redrawn too: they may be what cut the map.
+            self.world.reset(
+                self.np_random,
+                randomize=bool(randomize),
+                extra=extra,
+                keep_clear=_pinned_points(options),
+                keep_distance=self.robot.radius + 0.3,
+            )
+            placing = "the task (via points)"
+            try:
+                self._reset_task(options)
+                placing = "the pedestrians"
+                self._reset_crowd(options)
+            except _Unplaced as exc:
+                failed[exc.what] = failed.get(exc.what, 0) + 1
+                last = exc.reason
+                continue
+            except FreeSpaceError as exc:
+                failed[placing] = failed.get(placing, 0) + 1
+                last = str(exc)
+                continue
+            break
+        else:
+            raise ResetError(self._reset_failure(failed, last))
         self._reset_mode()
         self.steps = 0
         self.trail = [(self.robot.x, self.robot.y)]
@@ -673,6 +723,40 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         info.update(self._extra_info(outcome))
         return info
 
+    def _note_seed(self) -> None:
+        """Remember which seed this reset's generator came from (right after seeding)."""
+        if self._np_random is not self._seeded_rng:
+            # A new generator: seeded by this reset (or a subclass's), or a first unseeded one.
+            self._seed = None if self._np_random is None else self._np_random_seed
+            self._seeded_rng = self.np_random
+            self._resets_since_seed = 0
+        else:
+            self._resets_since_seed += 1
+
+    def _reset_failure(self, failed: dict[str, int], last: str) -> str:
+        """ResetError's message: the map, the seed, what did not fit, what to change."""
+        cfg, m, w = self.config, self.world.map, self.config.world
+        if self._seed is None:
+            seed = "an unseeded reset"
+        elif self._resets_since_seed:
+            seed = f"reset {self._resets_since_seed} after seed {self._seed}"
+        else:
+            seed = f"seed {self._seed}"
+        what = max(failed, key=failed.__getitem__)
+        obstacles = f"world.num_squares ({w.num_squares}), world.num_segments ({w.num_segments})"
+        change = {
+            "the start": f"world.spawn_clearance ({w.spawn_clearance} m), {obstacles}",
+            "the goal": f"world.start_goal_min_distance ({w.start_goal_min_distance} m), "
+            f"{obstacles}",
+            "the pedestrians": f"pedestrians.count ({cfg.pedestrians.count}), {obstacles}",
+        }.get(what, f"constraints.via_points, {obstacles}")
+        tally = ", ".join(f"{k} {n} times" for k, n in failed.items())
+        return (
+            f"could not place {what} on map {m.name!r} ({m.width:g} x {m.height:g} m) for "
+            f"{seed}: all {sum(failed.values())} draws of the random obstacles and the episode "
+            f"failed ({tally}); last: {last}. Lower {change}, or use a bigger map"
+        )
+
     def _check_free(self, xy: FloatArray, what: str) -> None:
         if not self.world.is_free(xy, self.robot.radius):
             raise ValueError(
@@ -748,4 +832,4 @@ if TYPE_CHECKING:
     _IS_RENDER_STATE: type[RenderState] = NavEnv
 
 
-__all__ = ["ConfigError", "NavEnv", "StepOutcome"]
+__all__ = ["ConfigError", "NavEnv", "ResetError", "StepOutcome"]

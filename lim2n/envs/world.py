@@ -24,6 +24,10 @@ from lim2n.envs.static_map import (
 from lim2n.envs.types import FloatArray
 
 
+class FreeSpaceError(RuntimeError):
+    """No free point meets a :meth:`World.sample_free` request (clearance, distance)."""
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     """The world: which map, how it is rasterised, and the per-episode randomisation."""
@@ -283,6 +287,7 @@ class World:
         Without ``near_to`` the point lies in the largest free region (not in a pocket that
         the random obstacles closed off). With ``near_to`` it is reachable from ``near_to``
         for a disc of radius ``clearance`` and at least ``min_distance`` m away from it.
+        Raises :class:`FreeSpaceError` when no such point exists in this episode's layout.
         """
         _, labels, label = self._components(clearance)
         if near_to is not None:
@@ -310,7 +315,7 @@ class World:
             pts = self.to_metres(cols, rows)
             cells = cells[np.hypot(pts[:, 0] - ref[0], pts[:, 1] - ref[1]) >= min_distance]
         if cells.size == 0:
-            raise RuntimeError(
+            raise FreeSpaceError(
                 f"map {self.map.name!r} has no free cell with {clearance:.2f} m clearance"
                 + (
                     f" at {min_distance:.1f} m from {ref.round(2).tolist()}"
