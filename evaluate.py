@@ -3,7 +3,8 @@
 Runs the six tests (plus following and guiding) in the Static and Pedestrian scenarios for
 the methods ``lim2n``, ``rl_without_ci`` and ``planner_with_ci``, and writes
 ``OUT/summary.json``, ``OUT/results.md`` and the figures. ``--policy`` instead evaluates one
-policy (``planner``, ``gap``, ``random`` or a model ``.zip``) on random ``lim2n/Nav-v0`` episodes.
+policy (``planner``, ``gap``, ``random`` or a model ``.zip``) on random ``lim2n/Nav-v0`` episodes,
+on ``--map MAP`` (a built-in name, a lim2n map YAML or a Nav2 map YAML) if given.
 """
 
 from __future__ import annotations
@@ -32,6 +33,10 @@ def main() -> int:
     parser.add_argument("--no-progress", action="store_true")
     parser.add_argument("--policy", help="instead: evaluate one policy on random Nav-v0 episodes")
     parser.add_argument(
+        "--map", help="with --policy: the map of the episodes (env world.map), a built-in map "
+        "name, lim2n map YAML or Nav2 map_server YAML",
+    )  # fmt: skip
+    parser.add_argument(
         "--env",
         action="append",
         default=[],
@@ -41,16 +46,28 @@ def main() -> int:
         "env, for every method",
     )
     args = parser.parse_args()
+    if args.map and not args.policy:
+        print(
+            "evaluate.py: error: --map goes with --policy (random episodes on that map); the "
+            "benchmark's scenarios bring their own maps",
+            file=sys.stderr,
+        )
+        return 2
     if args.policy:
         from lim2n.bench import evaluate, policy_env_config
+        from lim2n.cli import map_reference
         from lim2n.config import ConfigError
+        from lim2n.envs import ResetError
 
         try:
-            env_cfg = policy_env_config(args.policy, args.env)
+            settings = list(args.env)
+            if args.map:
+                settings.append(f"world.map={json.dumps(map_reference(args.map))}")
+            env_cfg = policy_env_config(args.policy, settings)
             result = evaluate(
                 args.policy, env_cfg, args.episodes or 20, 1000 if args.seed is None else args.seed
             )
-        except (ConfigError, ValueError, ImportError) as exc:
+        except (ConfigError, ValueError, ImportError, ResetError) as exc:
             print(f"evaluate.py: error: {exc}", file=sys.stderr)
             return 2
         print(json.dumps({k: v for k, v in result.items() if k != "runs"}, indent=2))

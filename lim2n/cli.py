@@ -7,6 +7,23 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+MAP_HELP = "built-in map name, lim2n map YAML or Nav2 map_server YAML"
+"""What every ``--map`` takes (:meth:`lim2n.envs.static_map.StaticMap.load` reads them all)."""
+
+
+def map_reference(value: str) -> str:
+    """A ``--map`` value, checked and made to last: a built-in map name as it is, a map file
+    (a lim2n map YAML or a Nav2 map YAML) as its absolute path, so that a run folder's
+    config finds it from anywhere. A map that does not load raises its own error (a
+    ValueError naming the file, the entry and the field)."""
+    from lim2n.envs.static_map import StaticMap, builtin_maps
+
+    StaticMap.load(value)
+    path = Path(value)
+    if value in builtin_maps() and path.suffix not in (".yaml", ".yml"):
+        return value
+    return str(path.resolve())
+
 
 def _demo(args: argparse.Namespace) -> int:
     from lim2n.demo import run_demo
@@ -54,7 +71,7 @@ def _add_sketch_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
     sketch = sub.add_parser(
         "sketch", help="interpret sketch strokes and clicks (map metres) as constraints"
     )
-    sketch.add_argument("--map", required=True, help="map YAML path or built-in map name")
+    sketch.add_argument("--map", required=True, help=MAP_HELP)
     sketch.add_argument(
         "--json",
         required=True,
@@ -65,7 +82,7 @@ def _add_sketch_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
         "plan",
         help="fuse an instruction and a sketch into the plan the robot is told (parse JSON)",
     )
-    plan.add_argument("--map", required=True, help="map YAML path or built-in map name")
+    plan.add_argument("--map", required=True, help=MAP_HELP)
     plan.add_argument("--text", default="", help="the instruction (may be empty with a sketch)")
     plan.add_argument("--sketch", default=None, help="STROKES.json as for lim2n sketch; - is stdin")
     plan.add_argument("--backend", default="rules", help="lim2n.llm parser backend (rules)")
@@ -73,7 +90,7 @@ def _add_sketch_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
     ui = sub.add_parser("ui", help="serve the browser UI: sketch, type or speak, watch it run")
     ui.add_argument("--host", default="127.0.0.1", help="bind address (default: 127.0.0.1)")
     ui.add_argument("--port", type=int, default=8765, help="port (default: 8765)")
-    ui.add_argument("--map", default="apartment", help="map for free runs (default: apartment)")
+    ui.add_argument("--map", default="apartment", help=f"the map to show and run on: {MAP_HELP}")
     ui.add_argument(
         "--policy",
         default="planner",
@@ -100,6 +117,11 @@ def _add_replay_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]
     p.add_argument(
         "--goal", nargs=2, type=float, default=None, metavar=("X", "Y"),
         help="goto goal in the map frame (m), instead of --mission",
+    )  # fmt: skip
+    p.add_argument(
+        "--map", default=None,
+        help="the robot's map (Nav2 map YAML, lim2n map YAML or built-in name) for the path "
+        "subgoal; 'config': the map the model's run config names",
     )  # fmt: skip
     p.add_argument("--out", default="out/replay", help="output folder for commands.csv, replay.png")
     p.add_argument("--scan-topic", default=None, help="LaserScan topic (default: the only one)")

@@ -142,7 +142,7 @@ def test_adapter_gives_the_path_observation() -> None:
     from lim2n.hw.observation import LaserScanData, NavEnvAdapter
 
     cfg = EnvConfig.load({"observation": {"types": {"scan": {}, "goal": {}, "path": {}}}})
-    adapter = NavEnvAdapter(cfg)
+    adapter = NavEnvAdapter(cfg, map="config")  # the robot is in the config's apartment
     adapter.set_mission({"task": "goto", "goal": {"xy": [9.35, 6.45]}})
     adapter.update_scan(LaserScanData(np.full(720, 3.0), -math.pi, math.pi / 360))
     adapter.update_odometry(4.5, 2.0, 1.57)

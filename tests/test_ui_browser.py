@@ -44,8 +44,21 @@ CHROMIUM_ARGS = [
 ARTIFACTS = Path(os.environ.get("LIM2N_ARTIFACTS", Path(__file__).parents[1] / "out" / "artifacts"))
 
 
+NAV2_FLAT = Path(__file__).parent / "data" / "nav2" / "flat_named.yaml"
+
+
 @pytest.fixture(scope="module")
 def server() -> Iterator[str]:
+    yield from _serve()
+
+
+@pytest.fixture(scope="module")
+def flat_server() -> Iterator[str]:
+    """The UI started on a robot's own Nav2 map (origin at (-1, -0.5))."""
+    yield from _serve(str(NAV2_FLAT))
+
+
+def _serve(map_: str = "apartment") -> Iterator[str]:
     import uvicorn
 
     from lim2n.ui.app import build
@@ -55,7 +68,8 @@ def server() -> Iterator[str]:
     sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     sock.bind(("127.0.0.1", 0))
     port = sock.getsockname()[1]
-    srv = uvicorn.Server(uvicorn.Config(build(UIConfig()), log_level="warning", lifespan="off"))
+    app = build(UIConfig(map=map_))
+    srv = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="off"))
     thread = threading.Thread(target=srv.run, kwargs={"sockets": [sock]}, daemon=True)
     thread.start()
     ready = threading.Event()
@@ -80,11 +94,11 @@ def browser() -> Iterator[Any]:
 
 
 def to_client(page: Any, x: float, y: float) -> tuple[float, float]:
-    """Map metres to page pixels over the canvas."""
+    """Map metres to page pixels over the canvas (pixel 0 is the map's corner x_min, y_max)."""
     box = page.locator("#canvas").bounding_box()
-    scale, height, cw = page.evaluate("() => [S.scale, S.map.height, S.map.width]")
+    scale, (x0, _, _, y1), cw = page.evaluate("() => [S.scale, S.map.bounds, S.map.width]")
     k = box["width"] / (cw * scale)
-    return box["x"] + x * scale * k, box["y"] + (height - y) * scale * k
+    return box["x"] + (x - x0) * scale * k, box["y"] + (y1 - y) * scale * k
 
 
 def drag(page: Any, points: list[tuple[float, float]]) -> None:
@@ -162,4 +176,32 @@ def test_bad_stroke_is_reported_in_the_page(server: str, browser: Any) -> None:
     page.evaluate("() => { S.strokes.push([[2, 2], [2.01, 2]]); refreshSketch(); }")
     page.wait_for_selector("#message.error")
     assert "stroke 0" in (page.locator("#message").text_content() or "")
+    page.close()
+
+
+def test_the_robots_own_map_in_the_page(flat_server: str, browser: Any) -> None:
+    """Started on a Nav2 map whose origin is not (0, 0), the page opens on it and a click
+    lands where it was made, in map metres."""
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    page = browser.new_page(viewport={"width": 1280, "height": 860})
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(flat_server + "/")
+    page.wait_for_selector("body[data-ready='1']")
+    assert page.locator("#scenario").input_value() == "free"
+    assert page.evaluate("() => S.map.bounds") == [-1.0, -0.5, 5.0, 2.5]
+    size = page.evaluate("() => [canvas.width, canvas.height, S.map.pixels_per_metre]")
+    assert size[:2] == [6 * size[2], 3 * size[2]]
+    page.click("#tool-goal")
+    page.mouse.click(*to_client(page, -0.4, 0.1))
+    page.wait_for_selector("#items li[data-kind='goal']")
+    (click,) = page.evaluate("() => S.clicks")
+    assert math.dist(click, (-0.4, 0.1)) < 0.05, click
+    # The rooms are drawn as places: a region name is a goal the parser knows.
+    page.fill("#instruction", "go to the bedroom")
+    page.click("#clear")
+    page.click("#parse")
+    page.wait_for_selector("#items li[data-source='text'][data-kind='goal']")
+    page.screenshot(path=str(ARTIFACTS / "ui_nav2_flat.png"))
+    assert not errors, errors
     page.close()

@@ -161,7 +161,8 @@ class Guidance:
     recomputed when the target moves to another cell.
 
     ``occupancy`` is the world raster (uint8, 255 where occupied, row 0 at the top) at
-    ``resolution`` m; the field works on cells ``cell`` m wide (a multiple of it).
+    ``resolution`` m, ``height`` m tall, its lower-left corner at ``origin`` in the map frame;
+    the field works on cells ``cell`` m wide (a multiple of it).
     """
 
     def __init__(
@@ -173,10 +174,13 @@ class Guidance:
         robot_radius: float = 0.2,
         cell: float = 0.1,
         constraint_cost: float = 30.0,
+        origin: tuple[float, float] = (0.0, 0.0),
     ) -> None:
         factor = max(1, round(cell / resolution))
         self.cell = resolution * factor
         self.height = height
+        self.origin = (float(origin[0]), float(origin[1]))
+        self._top = self.origin[1] + height
         h, w = occupancy.shape
         hc, wc = math.ceil(h / factor), math.ceil(w / factor)
         padded = np.zeros((hc * factor, wc * factor), np.uint8)
@@ -210,14 +214,21 @@ class Guidance:
     ) -> Guidance:
         """The field on ``world``'s current raster (its map and this episode's clutter)."""
         return cls(
-            world.occupancy, world.config.resolution, world.map.height, constraints, robot_radius
+            world.occupancy,
+            world.config.resolution,
+            world.map.height,
+            constraints,
+            robot_radius,
+            origin=world.origin,
         )
 
     # -- coordinates -----------------------------------------------------------------
     def to_cell(self, xy: FloatArray) -> FloatArray:
         """Map metres (..., 2) to fractional (row, col) cells."""
         xy = np.asarray(xy, dtype=np.float64)
-        return np.stack([(self.height - xy[..., 1]) / self.cell, xy[..., 0] / self.cell], -1)
+        return np.stack(
+            [(self._top - xy[..., 1]) / self.cell, (xy[..., 0] - self.origin[0]) / self.cell], -1
+        )
 
     def _clamp(self, rc: FloatArray) -> tuple[int, int]:
         h, w = self.cost.shape
@@ -254,4 +265,4 @@ class Guidance:
             r, c = _descend_visible(self.dist, self.gap, r, c, fr, fc, steps, need)
         else:
             r, c = _descend(self.dist, r, c, steps)
-        return np.array([(c + 0.5) * self.cell, self.height - (r + 0.5) * self.cell])
+        return np.array([self.origin[0] + (c + 0.5) * self.cell, self._top - (r + 0.5) * self.cell])

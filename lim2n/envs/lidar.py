@@ -7,6 +7,12 @@ and beam 0 straight behind. A beam that hits nothing returns ``range_max``; a hi
 than ``range_min`` is reported as ``range_min`` (a real RPLIDAR reports it as invalid; to a
 policy, "too close to measure" means "very close").
 
+On an occupancy map the grid's blocked cells are not cast as thousands of outline segments:
+:class:`GridMarch` walks each beam through the cells (Amanatides-Woo, with jumps across
+open space) to the first edge between a blocked and an open cell, the same distance the
+segment caster finds against the outline, and :meth:`Lidar.scan` keeps the nearer of the
+march and the cast of everything else (random clutter, people).
+
 Example:
     >>> import numpy as np
     >>> from lim2n.envs.lidar import Lidar, LidarConfig
@@ -20,12 +26,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numba import njit
 
 from lim2n.envs.types import Array, FloatArray
+
+if TYPE_CHECKING:
+    from lim2n.envs.occupancy import OccupancyGrid
 
 EMPTY_SEGMENTS: FloatArray = np.zeros((0, 4), dtype=np.float64)
 EMPTY_CIRCLES: FloatArray = np.zeros((0, 3), dtype=np.float64)
@@ -215,6 +224,293 @@ def _cast_fan(
                     out[i] = t
 
 
+@njit(cache=True, nogil=True)
+def _on_line(v: float, o: float, res: float) -> tuple[int, bool]:
+    """The cell index ``k`` with ``o + k * res <= v < o + (k + 1) * res`` (unclamped), and
+    whether ``v`` is exactly on line ``k``; lines are computed as the outline's runs are."""
+    k = int(math.floor((v - o) / res))
+    if v < o + k * res:
+        k -= 1
+    elif v >= o + (k + 1) * res:
+        k += 1
+    return k, v == o + k * res
+
+
+_TOUCH = 1e-9
+"""Relative tolerance within which a beam counts as running along a grid line or through
+a cell corner (see :func:`_march_fan`)."""
+
+
+@njit(cache=True, nogil=True)
+def _quadrant_squares(blocked: np.ndarray) -> np.ndarray:
+    """For each quadrant of beam directions ``q = (dx > 0) + 2 (dy > 0)`` and each cell, the
+    side in cells (capped at 65535) of the largest square of cells of that cell's state
+    with the cell at its corner, opening the quadrant's way (row 0 of ``blocked`` at the
+    bottom). A square that would run off the grid stops at its edge."""
+    rows, cols = blocked.shape
+    out = np.ones((4, rows, cols), dtype=np.uint16)
+    for q in range(4):
+        sx = 1 if q & 1 else -1
+        sy = 1 if q & 2 else -1
+        for jj in range(rows):
+            j = rows - 1 - jj if sy > 0 else jj
+            nj = j + sy
+            if nj < 0 or nj >= rows:
+                continue
+            for cc in range(cols):
+                c = cols - 1 - cc if sx > 0 else cc
+                nc = c + sx
+                if nc < 0 or nc >= cols:
+                    continue
+                v = blocked[j, c]
+                if blocked[nj, c] == v and blocked[j, nc] == v and blocked[nj, nc] == v:
+                    side = 1 + min(out[q, nj, c], out[q, j, nc], out[q, nj, nc])
+                    out[q, j, c] = min(side, 65535)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _cast_beam(
+    ox: float, oy: float, dx: float, dy: float, segments: FloatArray, t_max: float
+) -> float:
+    """One beam against every segment, with :func:`_cast_fan`'s arithmetic."""
+    best = t_max
+    for j in range(segments.shape[0]):
+        ax = segments[j, 0] - ox
+        ay = segments[j, 1] - oy
+        bx = segments[j, 2] - ox
+        by = segments[j, 3] - oy
+        ex = bx - ax
+        ey = by - ay
+        cross = ax * by - ay * bx
+        if cross == 0.0:
+            continue
+        denom = dx * ey - dy * ex
+        if denom == 0.0:
+            continue
+        t = cross / denom
+        if t < 0.0 or t >= best:
+            continue
+        u = (ax * dy - ay * dx) / denom
+        if 0.0 <= u <= 1.0:
+            best = t
+    return best
+
+
+@njit(cache=True, nogil=True)
+def _march_fan(
+    px: float,
+    py: float,
+    theta: float,
+    rel_cos: FloatArray,
+    rel_sin: FloatArray,
+    blocked: np.ndarray,
+    squares: np.ndarray,
+    outline: FloatArray,
+    ox: float,
+    oy: float,
+    res: float,
+    out: FloatArray,
+) -> None:
+    """Lower each beam's range in ``out`` to the first edge between a blocked and an open
+    cell along it (what the segment caster finds against the grid's outline).
+
+    ``blocked`` (rows, cols) has row 0 at the bottom; ``squares`` (see
+    :func:`_quadrant_squares`) lets open space (or a wall's inside) be crossed in jumps. Crossings
+    are computed from the lines' own coordinates each time (no running sums), so distances
+    agree with the segment caster's to rounding. A beam that runs along a grid line from a
+    scanner on it, or passes within rounding of a cell corner where the outline turns, only
+    touches the outline: whether it hits is rounding's to decide, so that beam is cast
+    against the runs themselves with the caster's arithmetic. So is every beam of a scanner
+    outside the grid. (One function, no inner calls taking arrays: numba would count their
+    references once per beam.)
+    """
+    rows, cols = blocked.shape
+    inv_res = 1.0 / res
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    # The scanner's cell, and whether it sits exactly on a grid line.
+    c0, on_v = _on_line(px, ox, res)
+    j0, on_h = _on_line(py, oy, res)
+    outside = c0 < 0 or c0 >= cols or j0 < 0 or j0 >= rows
+    for i in range(out.shape[0]):
+        # The same beam directions as _cast_fan's.
+        dx = ct * rel_cos[i] - st * rel_sin[i]
+        dy = st * rel_cos[i] + ct * rel_sin[i]
+        t_max = out[i]
+        c, j = c0, j0
+        # On a line, the beam starts in the cell it enters (runs through the scanner are
+        # seen edge-on by the segment caster too).
+        if on_v and dx < 0.0:
+            c -= 1
+        if on_h and dy < 0.0:
+            j -= 1
+        if (
+            outside
+            or c < 0
+            or j < 0
+            or (on_v and abs(dx) * t_max <= _TOUCH)
+            or (on_h and abs(dy) * t_max <= _TOUCH)
+        ):
+            out[i] = _cast_beam(px, py, dx, dy, outline, t_max)
+            continue
+        s = blocked[j, c]
+        q = (1 if dx > 0.0 else 0) + (2 if dy > 0.0 else 0)
+        # A beam crosses a square's side of cells in no less than side * res / m.
+        per_cell = res / max(abs(dx), abs(dy))
+        ix = 1.0 / dx if dx != 0.0 else math.inf
+        iy = 1.0 / dy if dy != 0.0 else math.inf
+        sx = 1 if dx > 0.0 else -1
+        sy = 1 if dy > 0.0 else -1
+        kx = c + 1 if dx > 0.0 else c
+        ky = j + 1 if dy > 0.0 else j
+        tx = (ox + kx * res - px) * ix if dx != 0.0 else math.inf
+        ty = (oy + ky * res - py) * iy if dy != 0.0 else math.inf
+        t = 0.0
+        hit = math.inf
+        while True:
+            r = squares[q, j, c] - 1
+            if r >= 1:
+                # The beam's point is in the corner cell of a square of cells of one state
+                # that opens the way the beam goes: it stays inside for r more cells in x and
+                # in y at least (a hair less, for rounding), crossing no outline.
+                t += (r - 1e-6) * per_cell
+                if t >= t_max:
+                    break
+                c = int(math.floor((px + t * dx - ox) * inv_res))
+                j = int(math.floor((py + t * dy - oy) * inv_res))
+                kx = c + 1 if dx > 0.0 else c
+                ky = j + 1 if dy > 0.0 else j
+                tx = (ox + kx * res - px) * ix if dx != 0.0 else math.inf
+                ty = (oy + ky * res - py) * iy if dy != 0.0 else math.inf
+                # Rounding may place the point a cell back (a beam a hair off a grid line):
+                # move on to the cell whose next lines lie ahead, so that t never goes back.
+                while tx < t:
+                    c += sx
+                    kx += sx
+                    tx = (ox + kx * res - px) * ix
+                while ty < t:
+                    j += sy
+                    ky += sy
+                    ty = (oy + ky * res - py) * iy
+                if c < 0 or c >= cols or j < 0 or j >= rows:
+                    break  # left the grid: a convex box is not entered again
+                continue
+            if abs(tx - ty) <= _TOUCH * max(tx, ty) and max(tx, ty) < math.inf:
+                # Through a cell corner.
+                if min(tx, ty) >= t_max:
+                    break
+                nc, nj = c + sx, j + sy
+                in_b = 0 <= nc < cols
+                in_c = 0 <= nj < rows
+                if (
+                    (in_b and blocked[j, nc] != s)
+                    or (in_c and blocked[nj, c] != s)
+                    or (in_b and in_c and blocked[nj, nc] != s)
+                ):
+                    hit = _cast_beam(px, py, dx, dy, outline, t_max)
+                    break
+                if not (in_b and in_c):
+                    break
+                c, j = nc, nj
+                kx += sx
+                ky += sy
+                tx = (ox + kx * res - px) * ix
+                ty = (oy + ky * res - py) * iy
+            elif tx < ty:
+                if tx >= t_max:
+                    break
+                c += sx
+                if c < 0 or c >= cols:
+                    break
+                if blocked[j, c] != s:
+                    hit = tx
+                    break
+                t = tx
+                kx += sx
+                tx = (ox + kx * res - px) * ix
+            else:
+                if ty >= t_max:
+                    break
+                j += sy
+                if j < 0 or j >= rows:
+                    break
+                if blocked[j, c] != s:
+                    hit = ty
+                    break
+                t = ty
+                ky += sy
+                ty = (oy + ky * res - py) * iy
+        if hit < out[i]:
+            out[i] = hit
+
+
+@dataclass(frozen=True, eq=False)
+class GridMarch:
+    """An occupancy grid's blocked cells (occupied or unknown) as the lidar marches them.
+
+    Each beam walks the cells from the scanner (Amanatides-Woo) to the first edge between a
+    blocked and an open cell and returns the exact distance to it: the number the segment
+    caster gives against :meth:`~lim2n.envs.occupancy.OccupancyGrid.segments`, at a cost
+    that follows the cells crossed near walls, not the length of the outline (open space is
+    crossed in jumps). Build it once per map with :meth:`of`.
+    """
+
+    blocked: np.ndarray
+    """uint8 (rows, cols), 1 where blocked, row 0 at the BOTTOM (y up)."""
+    squares: np.ndarray
+    """uint16 (4, rows, cols): see :func:`_quadrant_squares`."""
+    outline: FloatArray
+    """The grid's outline runs (m, 4), for the few beams that only touch it (see
+    :func:`_march_fan`)."""
+    resolution: float
+    origin: tuple[float, float]
+
+    @classmethod
+    def of(cls, grid: OccupancyGrid) -> GridMarch:
+        """The march of ``grid`` (its ``blocked`` mask, flipped so that row 0 is at the bottom)."""
+        blocked = np.ascontiguousarray(grid.blocked[::-1], dtype=np.uint8)
+        squares = _quadrant_squares(blocked)
+        return cls(blocked, squares, grid.segments(), float(grid.resolution), grid.origin)
+
+    def cast(
+        self,
+        origin: tuple[float, float, float],
+        num_beams: int = 360,
+        angle_min: float = -math.pi,
+        angle_increment: float = 2 * math.pi / 360,
+        range_max: float = 12.0,
+    ) -> FloatArray:
+        """Noise-free ranges of a fan (as :func:`cast_rays`) against the grid alone."""
+        rel = angle_min + angle_increment * np.arange(num_beams, dtype=np.float64)
+        out = np.full(num_beams, float(range_max))
+        self.march(origin, np.cos(rel), np.sin(rel), out)
+        return out
+
+    def march(
+        self,
+        pose: tuple[float, float, float],
+        rel_cos: FloatArray,
+        rel_sin: FloatArray,
+        out: FloatArray,
+    ) -> None:
+        """Lower ``out`` (num_beams,) to the grid's ranges where they are closer."""
+        _march_fan(
+            float(pose[0]),
+            float(pose[1]),
+            float(pose[2]),
+            rel_cos,
+            rel_sin,
+            self.blocked,
+            self.squares,
+            self.outline,
+            float(self.origin[0]),
+            float(self.origin[1]),
+            self.resolution,
+            out,
+        )
+
+
 def _fan_is_full(num_beams: int, angle_increment: float) -> bool:
     return bool(num_beams * angle_increment >= 2 * math.pi - 1e-9)
 
@@ -334,10 +630,13 @@ class Lidar:
         segments: FloatArray = EMPTY_SEGMENTS,
         circles: FloatArray = EMPTY_CIRCLES,
         rng: np.random.Generator | None = None,
+        grid: GridMarch | None = None,
     ) -> FloatArray:
         """One scan from ``pose = (x, y, theta)``: ranges in m in ``[range_min, range_max]``.
 
-        Noise and dropout apply only when ``rng`` is given (the env passes its own).
+        ``grid`` (an occupancy map's blocked cells) is marched beside the cast against
+        ``segments`` and ``circles``; each beam keeps the nearest hit. Noise and dropout apply
+        only when ``rng`` is given (the env passes its own).
         """
         cfg = self.config
         x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
@@ -362,6 +661,8 @@ class Lidar:
             cfg.range_max,
             ranges,
         )
+        if grid is not None:
+            grid.march((x, y, theta), self._cos, self._sin, ranges)
         if rng is not None:
             if cfg.noise_std > 0 or cfg.noise_rel > 0:
                 hit = ranges < cfg.range_max

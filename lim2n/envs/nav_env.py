@@ -24,14 +24,14 @@ from lim2n.envs.constraints import (
     vertices,
     via_from,
 )
-from lim2n.envs.geometry import point_polygon_distance, point_segments_distance
+from lim2n.envs.geometry import point_polygon_distance
 from lim2n.envs.guidance import Guidance
 from lim2n.envs.lidar import Lidar
 from lim2n.envs.merged_scan import RegionSet, merge_scan
 from lim2n.envs.observation import build_observation
 from lim2n.envs.pedestrians import Crowd, PedestrianSpec
 from lim2n.envs.robot import make_robot
-from lim2n.envs.static_map import rectangle
+from lim2n.envs.static_map import StaticMap, rectangle
 from lim2n.envs.tasks import TASK_MODES, TaskMode
 from lim2n.envs.types import Array, FloatArray
 from lim2n.envs.world import FreeSpaceError, World
@@ -173,16 +173,18 @@ class NavEnv(gym.Env[Any, np.ndarray]):
 
     ## Arguments
     ``gym.make("lim2n/Nav-v0", config=..., render_mode="rgb_array")`` where ``config`` is an
-    :class:`EnvConfig`, a dict of its fields, or a YAML path. ``reset(options=...)`` takes
-    ``start: [x, y, theta]``; ``goal: [x, y]`` or ``mission`` (a :class:`Mission` or the
-    ``lim2n parse`` JSON shape); ``constraints`` (what the robot is told: objects or DESIGN.md
-    dicts); ``hazards`` and ``checkpoints`` (the ground truth scored, by default what it was
-    told); ``pedestrians`` (scenario people: ``{id, position, route, policy, speed, loop}``);
-    ``obstacles`` (extra laser-visible polygons); ``randomize_obstacles: bool``. What the
-    options leave random is drawn again, random obstacles included, when it does not fit the
-    map (up to ``reset_attempts`` layouts, all from the seeded generator, so a seed still gives
-    one episode); then :class:`ResetError` says what to change. A pinned start or goal that is
-    not free space fails at once.
+    :class:`EnvConfig`, a dict of its fields, or a YAML path. ``world.map`` is a built-in map,
+    a map YAML or a robot's Nav2 ``map_server`` YAML (occupied and unknown cells are walls;
+    starts, goals and people land in free known space), wherever its origin lies.
+    ``reset(options=...)`` takes ``start: [x, y, theta]``; ``goal: [x, y]`` or ``mission`` (a
+    :class:`Mission` or the ``lim2n parse`` JSON shape); ``constraints`` (what the robot is
+    told: objects or DESIGN.md dicts); ``hazards`` and ``checkpoints`` (the ground truth scored,
+    by default what it was told); ``pedestrians`` (scenario people: ``{id, position, route,
+    policy, speed, loop}``); ``obstacles`` (extra laser-visible polygons);
+    ``randomize_obstacles: bool``. What the options leave random is drawn again, random
+    obstacles included, when it does not fit the map (up to ``reset_attempts`` layouts, all from
+    the seeded generator, so a seed still gives one episode); then :class:`ResetError` says what
+    to change. A pinned start or goal that is not free space fails at once.
 
     ## Version history
     * v0: initial release.
@@ -463,8 +465,13 @@ class NavEnv(gym.Env[Any, np.ndarray]):
 
     def _sense(self) -> FloatArray:
         """The merged scan: the real scan, and the told constraints as virtual obstacles."""
+        layout = self.world.layout
         self.real_scan = self.lidar.scan(
-            self.robot.pose, self.world.layout.segments, self._obstacle_circles(), self.np_random
+            self.robot.pose,
+            layout.lidar_segments,
+            self._obstacle_circles(),
+            self.np_random,
+            grid=layout.grid,
         )
         return merge_scan(self.real_scan, self.robot.pose, self._told.segments, self.lidar)
 
@@ -472,7 +479,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         """Free distance in m from the robot's rim to the nearest obstacle, and to the nearest
         pedestrian's body (inf without pedestrians)."""
         x, y = self.robot.x, self.robot.y
-        obstacle = point_segments_distance(x, y, self.world.layout.segments) - self.robot.radius
+        obstacle = self.world.obstacle_distance(x, y) - self.robot.radius
         ped = math.inf
         if len(self.crowd):
             gaps = np.hypot(*(self.crowd.positions - (x, y)).T) - self.crowd.radii
@@ -752,7 +759,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         }.get(what, f"constraints.via_points, {obstacles}")
         tally = ", ".join(f"{k} {n} times" for k, n in failed.items())
         return (
-            f"could not place {what} on map {m.name!r} ({m.width:g} x {m.height:g} m) for "
+            f"could not place {what} on map {m.name!r} ({_extent(m)}) for "
             f"{seed}: all {sum(failed.values())} draws of the random obstacles and the episode "
             f"failed ({tally}); last: {last}. Lower {change}, or use a bigger map"
         )
@@ -762,8 +769,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             raise ValueError(
                 f"reset option {what}={[round(float(v), 3) for v in xy]} is not free space "
                 f"for a robot of radius {self.robot.radius} m on map {self.world.map.name!r} "
-                f"({self.world.map.width:g} x {self.world.map.height:g} m); pick a point "
-                f"at least that far from every obstacle"
+                f"({_extent(self.world.map)}); pick a point at least that far from every "
+                "obstacle, in known space"
             )
 
     def __getstate__(self) -> dict[str, Any]:
@@ -799,6 +806,13 @@ def _pinned_points(options: dict[str, Any]) -> FloatArray:
         if xy.shape == (2,) and np.all(np.isfinite(xy)):
             out.append(xy)
     return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
+def _extent(m: StaticMap) -> str:
+    """The map's size, and where it lies when its origin is not (0, 0)."""
+    x0, y0, x1, y1 = m.bounds
+    size = f"{m.width:g} x {m.height:g} m"
+    return size if (x0, y0) == (0.0, 0.0) else f"{size}, x {x0:g}..{x1:g}, y {y0:g}..{y1:g}"
 
 
 def _far_from(region: Polygon, points: tuple[FloatArray, ...], distance: float) -> bool:

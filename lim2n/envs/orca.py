@@ -18,9 +18,8 @@ __all__ = ["OrcaCrowd", "segments_to_obstacles"]
 def segments_to_obstacles(segments: npt.ArrayLike) -> list[FloatArray]:
     """Turn (M, 4) wall segments into 2-vertex ORCA obstacles (avoided from both sides)."""
     seg = check_segments(segments)
-    return [
-        seg[i].reshape(2, 2).copy() for i in range(seg.shape[0]) if np.any(seg[i, :2] != seg[i, 2:])
-    ]
+    walls = seg[np.any(seg[:, :2] != seg[:, 2:], axis=1)].reshape(-1, 2, 2)
+    return list(walls.copy())
 
 
 def _signed_area(vertices: FloatArray) -> float:
@@ -60,6 +59,29 @@ def _prepare_polygon(name: str, value: object, *, counter_clockwise: bool) -> Fl
     if (area > 0.0) != counter_clockwise:
         arr = arr[::-1].copy()
     return arr
+
+
+def _prepare_obstacles(obstacles: list[np.ndarray]) -> list[FloatArray]:
+    """:func:`_prepare_polygon` of each obstacle; the 2-vertex walls (thousands of them on an
+    occupancy map's outline) are checked all at once."""
+    walls = [
+        i
+        for i, ob in enumerate(obstacles)
+        if isinstance(ob, np.ndarray) and ob.shape == (2, 2) and ob.dtype == np.float64
+    ]
+    out: list[FloatArray | None] = [None] * len(obstacles)
+    if walls:
+        arr = np.stack([obstacles[i] for i in walls])
+        ok = np.isfinite(arr).all(axis=(1, 2)) & np.any(arr[:, 0] != arr[:, 1], axis=1)
+        for k, i in enumerate(walls):
+            if ok[k]:
+                out[i] = np.ascontiguousarray(obstacles[i])
+    return [
+        ob
+        if ob is not None
+        else _prepare_polygon(f"obstacles[{i}]", obstacles[i], counter_clockwise=True)
+        for i, ob in enumerate(out)
+    ]
 
 
 class OrcaCrowd:
@@ -148,10 +170,7 @@ class OrcaCrowd:
                 "obstacles must be a list of (K, 2) vertex arrays, not one array; "
                 "wrap a single polygon in a list"
             )
-        self._obstacles = [
-            _prepare_polygon(f"obstacles[{i}]", ob, counter_clockwise=True)
-            for i, ob in enumerate(obstacles)
-        ]
+        self._obstacles = _prepare_obstacles(obstacles)
         self._boundaries: list[FloatArray] = []
         for i, b in enumerate(boundaries or []):
             poly = _prepare_polygon(f"boundaries[{i}]", b, counter_clockwise=False)

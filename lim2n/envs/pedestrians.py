@@ -24,6 +24,8 @@ if TYPE_CHECKING:
     from lim2n.envs.world import World
 
 PedPolicy = Literal["sfm", "orca"]
+_WALL_SLACK = 1.0
+"""m walked before a grid map's nearby walls are gathered again (see Crowd._walls_near)."""
 
 
 @dataclass(frozen=True)
@@ -185,6 +187,7 @@ class Crowd:
         self.goal_age: FloatArray = np.zeros(n)
         self.n_sfm = n
         self._orca_others = np.zeros(0, dtype=np.int64)
+        self._wall_cache: tuple[Any, FloatArray, float, FloatArray] | None = None
 
     def __len__(self) -> int:
         return int(self.positions.shape[0])
@@ -272,13 +275,38 @@ class Crowd:
         self.orca = None
         if self.is_orca.any():
             o = cfg.orca
+            # On a grid map RVO2 gets all but the grid's outline: its obstacle tree takes
+            # time quadratic in the obstacles (seconds for a SLAM map's thousands of runs);
+            # step keeps ORCA pedestrians off the grid's walls instead.
             self.orca = OrcaCrowd(
-                segments_to_obstacles(world.layout.segments),
+                segments_to_obstacles(world.layout.lidar_segments),
                 time_horizon=o.time_horizon,
                 time_horizon_obst=o.time_horizon_obst,
                 neighbor_dist=o.neighbor_dist,
                 max_neighbors=o.max_neighbors,
             )
+
+    def _walls_near(self, world: World, dt: float) -> FloatArray:
+        """On a grid map, the walls the SFM pedestrians (the first slots) can feel this step:
+        its outline has thousands of runs, and a pedestrian feels those within its wall
+        cutoff only (the same forces, a fraction of the work). Gathered with a slack of
+        ``_WALL_SLACK`` m and kept until one of them has walked that far."""
+        prm = self.config.sfm
+        here = self.positions[: self.n_sfm]
+        top_speed = prm.max_speed_factor * float(self.speeds.max()) * dt
+        reach = prm.obstacle_cutoff + float(self.radii.max()) + top_speed + 0.05
+        cache = self._wall_cache
+        if (
+            cache is None
+            or cache[0] is not world.layout
+            or cache[1].shape != here.shape
+            or reach > cache[2]
+            or float(np.abs(here - cache[1]).max()) > cache[2] - reach
+        ):
+            radius = reach + _WALL_SLACK
+            cache = (world.layout, here.copy(), radius, world.walls_near(here, radius))
+            self._wall_cache = cache
+        return cache[3]
 
     def _order_slots(self) -> None:
         """Put SFM pedestrians in the first slots and ORCA ones after (see :meth:`step`)."""
@@ -360,6 +388,8 @@ class Crowd:
         radii[n] = robot_radius
         end = n + 1 if cfg.see_robot else n
         walls = world.layout.segments
+        if world.outline is not None and ns:
+            walls = self._walls_near(world, dt)
         new_pos = np.empty((n, 2))
         new_vel = np.empty((n, 2))
         if ns:
@@ -393,6 +423,11 @@ class Crowd:
                 walls=walls,
             )
             new_pos[ns:], new_vel[ns:] = self.orca.move(orca, dt)
+            if world.outline is not None:
+                moved = world.slide(bodies[ns:n], new_pos[ns:], radii[ns:n])
+                changed = np.any(moved != new_pos[ns:], axis=1)
+                new_pos[ns:] = moved
+                new_vel[ns:][changed] = (moved[changed] - bodies[ns:n][changed]) / dt
         self.positions = new_pos
         self.velocities = new_vel
         self.goal_age += dt

@@ -22,6 +22,8 @@ FURNITURE = (150, 150, 150)
 RANDOM = (90, 110, 150)
 INVISIBLE = (170, 200, 235)
 FLOOR = (250, 250, 250)
+UNKNOWN = (205, 205, 205)  # a grid's unexplored cells (as map viewers show them)
+REGION = (150, 120, 90)
 ROBOT = (200, 110, 30)
 RAY = (200, 200, 250)
 HIT = (40, 40, 210)
@@ -54,17 +56,41 @@ class Renderer:
     def px(self, xy: np.ndarray) -> np.ndarray:
         """Map metres (..., 2) to integer image pixels (x right, y down)."""
         xy = np.asarray(xy, dtype=np.float64)
-        out = np.stack(
-            [xy[..., 0] * self.scale, (self.world.map.height - xy[..., 1]) * self.scale], -1
-        )
+        x0, _, _, y1 = self.world.map.bounds
+        out = np.stack([(xy[..., 0] - x0) * self.scale, (y1 - xy[..., 1]) * self.scale], -1)
         return np.round(out).astype(np.int32)
+
+    def _draw_grid(self, img: np.ndarray) -> None:
+        """An occupancy map's cells: occupied as walls, unknown grey, the rest floor."""
+        grid = self.world.map.grid
+        assert grid is not None
+        cells = np.full((*grid.cells.shape, 3), FLOOR, np.uint8)
+        cells[grid.unknown] = UNKNOWN
+        cells[grid.occupied] = WALL
+        # The grid spans the map's rectangle, as the frame does.
+        img[:] = cv2.resize(cells, self.size, interpolation=cv2.INTER_NEAREST)
+
+    def _draw_regions(self, img: np.ndarray) -> None:
+        """Named areas (rooms): a thin outline and the name in the top-left corner."""
+        for region in self.world.map.regions:
+            pts = self.px(region.polygon)
+            cv2.polylines(img, [pts], True, REGION, 1, cv2.LINE_AA)
+            x, y = int(pts[:, 0].min()) + 4, int(pts[:, 1].min()) + 12
+            label = region.name.replace("_", " ")
+            cv2.putText(img, label, (x, y), cv2.FONT_HERSHEY_SIMPLEX, 0.35, REGION, 1, cv2.LINE_AA)
 
     def _draw_background(self) -> None:
         img = np.full((self.size[1], self.size[0], 3), FLOOR, np.uint8)
         m = self.world.map
+        if m.grid is not None:
+            self._draw_grid(img)
+        self._draw_regions(img)
         for obj in m.objects:
             pts = self.px(obj.polygon)
-            if obj.laser_visible:
+            if obj.laser_visible and m.grid is not None:
+                # Already in the grid: the object only names a place there.
+                cv2.polylines(img, [pts], True, FURNITURE, 1, cv2.LINE_AA)
+            elif obj.laser_visible:
                 cv2.fillPoly(img, [pts], FURNITURE, cv2.LINE_AA)
             else:
                 cv2.fillPoly(img, [pts], INVISIBLE, cv2.LINE_AA)

@@ -1,6 +1,15 @@
 """The 2D world: a static map plus per-episode random obstacles, its raster and free space.
 
-Maps and their YAML format are in :mod:`lim2n.envs.static_map`.
+Maps and their YAML format are in :mod:`lim2n.envs.static_map`. The world covers the map's
+rectangle, wherever its origin lies (a Nav2 map's lower-left corner is rarely (0, 0)).
+
+On an occupancy map the raster is the grid's blocked cells (occupied or unknown, so that no
+start, goal or pedestrian lands in unexplored space), resampled conservatively: a raster
+cell is blocked if any grid cell under it is. The lidar marches the grid itself
+(:class:`~lim2n.envs.lidar.GridMarch`) and the collision checks ask a bucketed index of its
+outline (:class:`~lim2n.envs.geometry.SegmentIndex`): both exact, both at a cost that does not
+grow with the length of the outline. A distance transform of the mask would be cheaper still
+but only exact to a cell (2.5 cm at 0.05 m), too coarse to call a collision.
 """
 
 from __future__ import annotations
@@ -13,10 +22,14 @@ import numpy as np
 from numba import njit
 
 from lim2n.envs.geometry import (
+    SegmentIndex,
+    indexed_within,
     point_segment_distance,
     point_segments_distance,
     segment_segments_distance,
 )
+from lim2n.envs.lidar import GridMarch
+from lim2n.envs.occupancy import OccupancyGrid
 from lim2n.envs.static_map import (
     StaticMap,
     polygon_segments,
@@ -33,7 +46,7 @@ class WorldConfig:
     """The world: which map, how it is rasterised, and the per-episode randomisation."""
 
     map: str = "apartment"
-    """Built-in map name or path to a map YAML file."""
+    """Built-in map name, path to a map YAML file, or path to a Nav2 ``map_server`` YAML."""
     resolution: float = 0.05
     """Raster cell size in m (occupancy, free-space sampling)."""
     num_squares: int = 2
@@ -82,9 +95,25 @@ class Layout:
     """One episode's obstacles: the static map plus the random ones, ready for the lidar."""
 
     segments: FloatArray
-    """Every laser-visible segment (m, 4), static first."""
+    """Every laser-visible segment (m, 4), static first (on an occupancy map the grid's
+    outline too: what pedestrians and exact checks read)."""
     random_squares: list[FloatArray] = field(default_factory=list)
     random_segments: FloatArray = field(default_factory=lambda: np.zeros((0, 4)))
+    cast_segments: FloatArray | None = None
+    """What the lidar casts beside ``grid``: ``segments`` less the grid's outline (the same
+    array on a map without a grid; None here means that)."""
+    grid: GridMarch | None = None
+    """The occupancy map's blocked cells, marched by the lidar (None on a map of walls)."""
+
+    def __post_init__(self) -> None:
+        if self.cast_segments is None:
+            self.cast_segments = self.segments
+
+    @property
+    def lidar_segments(self) -> FloatArray:
+        """The segments the lidar casts (with ``grid`` beside them)."""
+        assert self.cast_segments is not None
+        return self.cast_segments
 
 
 class World:
@@ -96,33 +125,99 @@ class World:
         self.config = config or WorldConfig()
         self.map = static_map or StaticMap.load(self.config.map)
         res = self.config.resolution
-        self.shape = (math.ceil(self.map.height / res), math.ceil(self.map.width / res))
-        self.static_segments = self.map.segments()
-        self._static_raster = self._draw(
-            np.zeros(self.shape, np.uint8), self.static_segments, self.map.obstacle_polygons()
-        )
+        m = self.map
+        self.origin: tuple[float, float] = m.origin
+        """Map-frame coordinates of the raster's lower-left corner (the map's), in m."""
+        self._top = m.origin[1] + m.height
+        self.static_segments = m.segments()
+        self.grid_march: GridMarch | None = None
+        """The occupancy map's blocked cells as the lidar marches them (None without a grid)."""
+        self.outline: SegmentIndex | None = None
+        """The occupancy map's outline runs, bucketed for the collision checks."""
+        if m.grid is None:
+            self.shape = (math.ceil(m.height / res), math.ceil(m.width / res))
+            self._static_cast = self.static_segments
+            self._static_raster = self._draw(
+                np.zeros(self.shape, np.uint8), self.static_segments, m.obstacle_polygons()
+            )
+        else:
+            # A grid's extent is a whole number of its cells: no sliver row from rounding.
+            self.shape = (math.ceil(m.height / res - 1e-9), math.ceil(m.width / res - 1e-9))
+            runs = m.grid.segments()
+            # StaticMap.segments() lists the grid's outline last; the rest (the enclosing
+            # rectangle, walls) is cast as segments.
+            self._static_cast = np.ascontiguousarray(
+                self.static_segments[: len(self.static_segments) - len(runs)]
+            )
+            self.grid_march = GridMarch.of(m.grid)
+            self.outline = SegmentIndex.build(runs, m.bounds)
+            self._static_raster = self._draw(
+                self._grid_raster(m.grid), self._static_cast, m.obstacle_polygons()
+            )
         self._static_clearance = self._clearance(self._static_raster)
         # Where a random obstacle's centre may go: free, and the gap away from the static map.
         self._seed_cells = np.flatnonzero(self._static_clearance >= self.config.obstacle_gap)
-        self.layout = Layout(self.static_segments)
+        self.layout = self._layout(self.static_segments, self._static_cast)
         self.occupancy = self._static_raster
         self.clearance = self._static_clearance
         self._labels: dict[float, tuple[int, np.ndarray, int]] = {}
 
     # -- coordinates -------------------------------------------------------------------
     def to_pixel(self, xy: FloatArray) -> FloatArray:
-        """Map metres (..., 2) to raster (col, row) in pixels; row 0 is the top (y = height)."""
+        """Map metres (..., 2) to raster (col, row) in pixels; row 0 is the top (the map's
+        largest y), column 0 the map's smallest x."""
         xy = np.asarray(xy, dtype=np.float64)
         res = self.config.resolution
-        return np.stack([xy[..., 0] / res, (self.map.height - xy[..., 1]) / res], axis=-1)
+        return np.stack(
+            [(xy[..., 0] - self.origin[0]) / res, (self._top - xy[..., 1]) / res], axis=-1
+        )
 
     def to_metres(self, col: FloatArray | int, row: FloatArray | int) -> FloatArray:
         """Raster cell centres to map metres (..., 2)."""
         res = self.config.resolution
         return np.stack(
-            [(np.asarray(col) + 0.5) * res, self.map.height - (np.asarray(row) + 0.5) * res],
+            [
+                self.origin[0] + (np.asarray(col) + 0.5) * res,
+                self._top - (np.asarray(row) + 0.5) * res,
+            ],
             axis=-1,
         )
+
+    def _layout(
+        self,
+        segments: FloatArray,
+        cast: FloatArray,
+        squares: list[FloatArray] | None = None,
+        random_segments: FloatArray | None = None,
+    ) -> Layout:
+        return Layout(
+            segments,
+            squares or [],
+            np.zeros((0, 4)) if random_segments is None else random_segments,
+            cast_segments=cast,
+            grid=self.grid_march,
+        )
+
+    def _grid_raster(self, grid: OccupancyGrid) -> np.ndarray:
+        """The grid's blocked cells on the raster (uint8, 255 blocked): a raster cell is
+        blocked if any grid cell under it is. Both start at the map's top-left corner."""
+        rows, cols = self.shape
+        k = self.config.resolution / grid.resolution
+        sat = np.zeros((grid.rows + 1, grid.cols + 1), np.int64)
+        sat[1:, 1:] = grid.blocked.astype(np.int64).cumsum(0).cumsum(1)
+
+        def spans(n: int, limit: int) -> tuple[np.ndarray, np.ndarray]:
+            i = np.arange(n)
+            # Grid cells that overlap raster cell i (touching at an edge is not overlap).
+            lo = np.clip(np.floor(i * k + 1e-9), 0, limit).astype(np.int64)
+            hi = np.clip(np.ceil((i + 1) * k - 1e-9), 0, limit).astype(np.int64)
+            return lo, hi
+
+        r0, r1 = spans(rows, grid.rows)
+        c0, c1 = spans(cols, grid.cols)
+        total = sat[r1][:, c1] - sat[r0][:, c1] - sat[r1][:, c0] + sat[r0][:, c0]
+        empty = (r1 <= r0)[:, None] | (c1 <= c0)[None, :]
+        return np.where((total > 0) | empty, 255, 0).astype(np.uint8)
 
     def _draw(
         self, img: np.ndarray, segments: FloatArray, polygons: list[FloatArray]
@@ -161,22 +256,27 @@ class World:
         pose the caller pinned.
         """
         cfg = self.config
+        gridded = self.grid_march is not None
         segments = self.static_segments
+        # On a grid map the lidar casts all but the grid's outline; elsewhere all of it.
+        cast = self._static_cast
         squares: list[FloatArray] = [np.asarray(p, dtype=np.float64) for p in extra or []]
         lines: list[FloatArray] = []
         if squares:
-            segments = np.concatenate([segments, *(polygon_segments(p) for p in squares)])
+            more = [polygon_segments(p) for p in squares]
+            segments = np.concatenate([segments, *more])
+            cast = np.concatenate([cast, *more]) if gridded else segments
         if randomize and cfg.num_squares + cfg.num_segments:
             keep = np.zeros((0, 2)) if keep_clear is None else np.asarray(keep_clear, float)
-            placed, lines = self._random_obstacles(
-                rng, segments, keep.reshape(-1, 2), keep_distance
-            )
+            placed, lines = self._random_obstacles(rng, cast, keep.reshape(-1, 2), keep_distance)
             squares += placed
-            segments = np.concatenate(
-                [segments, *(polygon_segments(sq) for sq in placed), np.reshape(lines, (-1, 4))]
-            )
+            more = [*(polygon_segments(sq) for sq in placed), np.reshape(lines, (-1, 4))]
+            segments = np.concatenate([segments, *more])
+            cast = np.concatenate([cast, *more]) if gridded else segments
         rand_segs = np.asarray(lines, dtype=np.float64).reshape(-1, 4)
-        self.layout = Layout(np.ascontiguousarray(segments), squares, rand_segs)
+        segments = np.ascontiguousarray(segments)
+        cast = np.ascontiguousarray(cast) if gridded else segments
+        self.layout = self._layout(segments, cast, squares, rand_segs)
         if squares or lines:
             self.occupancy = self._draw(self._static_raster.copy(), rand_segs, squares)
             self.clearance = self._clearance(self.occupancy)
@@ -194,7 +294,8 @@ class World:
         keep_distance: float,
         tries: int = 64,
     ) -> tuple[list[FloatArray], list[FloatArray]]:
-        """This episode's squares and segments, each ``obstacle_gap`` from everything.
+        """This episode's squares and segments, each ``obstacle_gap`` from everything
+        (``existing``, and on a grid map the grid's outline).
 
         All candidates (``tries`` per obstacle) are drawn at once; a compiled pass then keeps,
         in order, the first candidate of each obstacle that fits. An obstacle with no fitting
@@ -225,11 +326,28 @@ class World:
         c, sn = np.cos(angle)[..., None], np.sin(angle)[..., None]
         lx, ly = local[:, None, :, 0], local[:, None, :, 1]
         shapes = np.stack([c * lx - sn * ly, sn * lx + c * ly], axis=-1) + centres[:, :, None, :]
-        size = np.array([self.map.width, self.map.height])
-        inside = np.all((shapes >= 0) & (shapes <= size), axis=(2, 3))
+        x0, y0, x1, y1 = self.map.bounds
+        inside = np.all(
+            (shapes >= np.array([x0, y0])) & (shapes <= np.array([x1, y1])), axis=(2, 3)
+        )
         corners = np.array([4] * n_sq + [2] * n_seg, dtype=np.int64)
+        runs = _NO_INDEX if self.outline is None else self.outline
         chosen = _place_all(
-            shapes, corners, inside, existing, cfg.obstacle_gap, keep, keep_distance
+            shapes,
+            corners,
+            inside,
+            existing,
+            cfg.obstacle_gap,
+            keep,
+            keep_distance,
+            runs.segments,
+            runs.starts,
+            runs.items,
+            runs.origin[0],
+            runs.origin[1],
+            runs.cell,
+            runs.nx,
+            runs.ny,
         )
         squares = [shapes[k, chosen[k]].copy() for k in range(n_sq) if chosen[k] >= 0]
         lines = [shapes[k, chosen[k], :2].copy() for k in range(n_sq, n) if chosen[k] >= 0]
@@ -238,14 +356,49 @@ class World:
     def is_free(self, xy: FloatArray, clearance: float) -> bool:
         """Whether ``xy`` lies in free space with at least ``clearance`` m to every obstacle."""
         x, y = float(xy[0]), float(xy[1])
-        if not (0 <= x < self.map.width and 0 <= y < self.map.height):
+        x0, y0, x1, y1 = self.map.bounds
+        if not (x0 <= x < x1 and y0 <= y < y1):
             return False
         col, row = self.to_pixel(np.array([x, y])).astype(int)
         row = min(row, self.shape[0] - 1)
         col = min(col, self.shape[1] - 1)
         if self.occupancy[row, col]:
             return False
-        return bool(point_segments_distance(x, y, self.layout.segments) >= clearance)
+        return bool(self.obstacle_distance(x, y) >= clearance)
+
+    def walls_near(self, points: FloatArray, margin: float) -> FloatArray:
+        """The laser-visible segments that may come within ``margin`` m of any of ``points``
+        (k, 2), e.g. the walls a crowd can feel this step: on a grid map the cast segments
+        and the outline runs nearby (a superset of those within ``margin``), else all."""
+        if self.outline is None:
+            return self.layout.segments
+        return self.outline.near(points, margin, head=self.layout.lidar_segments)
+
+    def slide(self, start: FloatArray, end: FloatArray, radius: FloatArray) -> FloatArray:
+        """Where bodies of ``radius`` (k,) moving from ``start`` to ``end`` (k, 2) stop short
+        of the grid's walls: ``end`` if clear, else the move along x or along y alone (the
+        grid's walls are axis-aligned, so a body slides along them), else ``start``. A body
+        already too close may still move if it gets no closer. Without a grid: ``end``."""
+        if self.outline is None:
+            return end
+        out = np.array(end, dtype=np.float64)
+        for i in range(out.shape[0]):
+            r = float(radius[i])
+            x0, y0 = float(start[i, 0]), float(start[i, 1])
+            need = min(r, self.outline.distance(x0, y0))
+            for x, y in ((out[i, 0], out[i, 1]), (out[i, 0], y0), (x0, out[i, 1]), (x0, y0)):
+                if (x, y) == (x0, y0) or self.outline.distance(x, y) >= need:
+                    out[i] = (x, y)
+                    break
+        return out
+
+    def obstacle_distance(self, x: float, y: float) -> float:
+        """Exact distance in m from ``(x, y)`` to the nearest laser-visible segment of this
+        episode (walls, furniture, random clutter, a grid's outline); inf if there is none."""
+        d = float(point_segments_distance(x, y, self.layout.lidar_segments))
+        if self.outline is not None:
+            d = min(d, self.outline.distance(x, y))
+        return d
 
     def connected(
         self, points: list[FloatArray], clearance: float, blocked: list[FloatArray]
@@ -330,6 +483,12 @@ class World:
         )
 
 
+_NO_INDEX = SegmentIndex(
+    np.zeros((0, 4)), np.zeros(2, np.int64), np.zeros(0, np.int64), (0.0, 0.0), 1.0, 1, 1
+)
+"""No runs: the random obstacles of a map without a grid check its segments only."""
+
+
 @njit(cache=True, nogil=True)
 def _place_all(
     shapes: FloatArray,
@@ -339,10 +498,19 @@ def _place_all(
     gap: float,
     keep: FloatArray,
     keep_distance: float,
+    runs: FloatArray,
+    starts: np.ndarray,
+    items: np.ndarray,
+    x0: float,
+    y0: float,
+    cell: float,
+    nx: int,
+    ny: int,
 ) -> np.ndarray:
     """For each obstacle in order, the first candidate whose edges keep ``gap`` from the
-    static segments and from the obstacles already placed, and ``keep_distance`` from the
-    points ``keep``; -1 where none does."""
+    static segments, from the bucketed ``runs`` (a grid's outline, :class:`SegmentIndex`'s
+    arrays) and from the obstacles already placed, and ``keep_distance`` from the points
+    ``keep``; -1 where none does."""
     n, tries = shapes.shape[0], shapes.shape[1]
     placed = np.empty((static.shape[0] + 4 * n, 4))
     placed[: static.shape[0]] = static
@@ -361,7 +529,9 @@ def _place_all(
                 edge[1] = shapes[k, t, e, 1]
                 edge[2] = shapes[k, t, (e + 1) % m, 0]
                 edge[3] = shapes[k, t, (e + 1) % m, 1]
-                if segment_segments_distance(edge, placed[:count]) < gap:
+                if segment_segments_distance(edge, placed[:count]) < gap or indexed_within(
+                    edge, gap, runs, starts, items, x0, y0, cell, nx, ny
+                ):
                     fits = False
                     break
                 for q in range(keep.shape[0]):

@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from lim2n.envs.constraints import ConstraintError, Mission
-from lim2n.hw.messages import Odometry, Persons
+from lim2n.envs.static_map import StaticMap
+from lim2n.hw.messages import Odometry, Persons, map_from_msg
 from lim2n.hw.observation import BridgeError, Frame, LaserScanData, NavEnvAdapter
 
 Policy = Callable[[Any], Any]
@@ -119,6 +120,8 @@ class BridgeController:
         self.last = stop("not started")
         self.last_time = -math.inf
         self.is_shut_down = False
+        self.last_observation: Any = None
+        """What the policy saw on the last tick it drove (None before)."""
 
     # -- inputs ------------------------------------------------------------------------
     def _guard(self, kind: str, update: Callable[[], None]) -> bool:
@@ -165,6 +168,18 @@ class BridgeController:
             self.adapter.task = None
         return self.faults.get("mission", "")
 
+    def on_map(self, map: StaticMap | Any, now: float = 0.0, source: str = "/map") -> None:
+        """The robot's map arrived: a :class:`StaticMap`, or a ``nav_msgs/OccupancyGrid``
+        from the topic ``source``. The path subgoal is computed on it from now on; the same
+        grid again changes nothing, and a bad one stops the robot until a good one comes."""
+
+        def update() -> None:
+            new = map if isinstance(map, StaticMap) else map_from_msg(map, source)
+            if not _same_map(self.adapter.map, new):
+                self.adapter.set_map(new)
+
+        self._guard("map", update)
+
     def set_map_to_odom(self, x: float, y: float, yaw: float) -> None:
         """The pose of odom in map, from localisation."""
         self._guard("map_to_odom", lambda: self.adapter.set_map_to_odom(x, y, yaw))
@@ -192,7 +207,7 @@ class BridgeController:
             a.clear_persons(now)
             self.faults.pop("persons", None)
             self.persons_time = -math.inf
-        for kind in ("mission", "scan", "odometry", "persons", "map_to_odom"):
+        for kind in ("mission", "map", "scan", "odometry", "persons", "map_to_odom"):
             if kind in self.faults:
                 return stop(self.faults[kind])
         if a.mission is None:
@@ -221,6 +236,7 @@ class BridgeController:
         except BridgeError as exc:
             return stop(str(exc))
         target = (float(a.target[0]), float(a.target[1]))
+        self.last_observation = obs
         try:
             action = np.asarray(self.policy(obs), dtype=np.float64).reshape(-1)
         except Exception as exc:  # a policy failure must stop the robot, whatever it is
@@ -269,8 +285,29 @@ def controller_for(
     model: str | Path,
     config: ControllerConfig | None = None,
     torch_threads: int = 1,
+    *,
+    map_later: bool = False,
     **adapter_kwargs: Any,
 ) -> BridgeController:
-    """A controller driving with a trained model, observing as in its training run."""
+    """A controller driving with a trained model, observing as in its training run.
+
+    ``map`` (in ``adapter_kwargs``) is the robot's map; a model that observes the path
+    subgoal without one is refused (:meth:`NavEnvAdapter.require_map`) unless ``map_later``
+    (it comes as a message, :meth:`BridgeController.on_map`)."""
     adapter = NavEnvAdapter.from_run(model, **adapter_kwargs)
+    if not map_later:
+        adapter.require_map()
     return BridgeController(adapter, load_sb3_policy(model, torch_threads), config)
+
+
+def _same_map(old: StaticMap | None, new: StaticMap) -> bool:
+    """Whether ``new`` is the occupancy grid the adapter already has (a re-sent ``/map``)."""
+    if old is None or old.grid is None or new.grid is None or old.regions or old.objects:
+        return old is new
+    a, b = old.grid, new.grid
+    return (
+        a.resolution == b.resolution
+        and a.origin == b.origin
+        and a.cells.shape == b.cells.shape
+        and bool(np.array_equal(a.cells, b.cells))
+    )

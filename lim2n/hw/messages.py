@@ -1,7 +1,8 @@
 """ROS message fields to plain data, for rclpy messages and rosbags' decoded ones alike.
 
 Both carry the same field names, so these converters read attributes and import no ROS:
-``sensor_msgs/LaserScan``, ``nav_msgs/Odometry``, ``geometry_msgs/PoseArray`` and SPENCER's
+``sensor_msgs/LaserScan``, ``nav_msgs/Odometry``, ``nav_msgs/OccupancyGrid`` (the robot's
+map on ``/map``), ``geometry_msgs/PoseArray`` and SPENCER's
 ``spencer_tracking_msgs/TrackedPersons``.
 """
 
@@ -13,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from lim2n.envs.occupancy import GridError, OccupancyGrid
+from lim2n.envs.static_map import StaticMap
 from lim2n.envs.types import FloatArray
 from lim2n.hw.observation import BridgeError, LaserScanData
 
@@ -86,6 +89,34 @@ def odometry_from_msg(msg: Any) -> Odometry:
         )
     except AttributeError as exc:
         raise BridgeError(f"not a nav_msgs/Odometry: {exc}") from exc
+
+
+def map_from_msg(msg: Any, source: str = "/map") -> StaticMap:
+    """A ``nav_msgs/OccupancyGrid`` (what ``map_server`` and SLAM publish on ``/map``) as the
+    robot's :class:`StaticMap`, in the map frame; ``source`` names it in errors."""
+    try:
+        info = msg.info
+        origin = info.origin
+        yaw = yaw_of(origin.orientation)
+        grid = OccupancyGrid.from_ros(
+            msg.data,
+            int(info.width),
+            int(info.height),
+            float(info.resolution),
+            (float(origin.position.x), float(origin.position.y)),
+            source,
+        )
+    except AttributeError as exc:
+        raise BridgeError(f"{source}: not a nav_msgs/OccupancyGrid: {exc}") from exc
+    except GridError as exc:
+        raise BridgeError(str(exc)) from exc
+    if abs(math.remainder(yaw, math.tau)) > 1e-6:
+        # Nav2's costmaps ignore a map's yaw; taking it silently would misplace everything.
+        raise BridgeError(
+            f"{source}: map origin yaw {yaw:g} rad: rotated maps are not supported; "
+            "publish the map with yaw 0"
+        )
+    return StaticMap.from_grid(grid, name=source.strip("/").replace("/", "_") or "map")
 
 
 def persons_from_tracked(msg: Any) -> Persons:

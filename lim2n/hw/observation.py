@@ -12,6 +12,14 @@ of ``odom`` in ``map``: identity by default, set it from localisation with
 :meth:`NavEnvAdapter.set_map_to_odom`). Tracked persons come in the robot frame (``robot``:
 x ahead, y left) or in ``odom``; their velocities are absolute, expressed in that frame.
 
+The map. A policy that observes the ``path`` subgoal needs the robot's own map, in that same
+``map`` frame: ``NavEnvAdapter(config, map=...)`` or :meth:`NavEnvAdapter.set_map` (a Nav2
+map YAML, a lim2n map YAML, a built-in name, or a :class:`StaticMap`, e.g. one made from a
+``nav_msgs/OccupancyGrid``). Without one it does not fall back on the map the run config
+names (a simulated apartment, not where the robot is): it is not ready, and
+:meth:`NavEnvAdapter.require_map` says how to give one; ``map="config"`` asks for the run
+config's map explicitly.
+
 Example:
     >>> import math, numpy as np
     >>> from lim2n.envs.config import EnvConfig
@@ -45,6 +53,7 @@ from lim2n.envs.lidar import Lidar, LidarConfig
 from lim2n.envs.merged_scan import RegionSet, merge_scan
 from lim2n.envs.observation import build_observation
 from lim2n.envs.robot import make_robot
+from lim2n.envs.static_map import StaticMap
 from lim2n.envs.tasks import TASK_MODES, TaskMode
 from lim2n.envs.types import Array, FloatArray
 from lim2n.envs.world import World
@@ -57,6 +66,11 @@ Frame = Literal["robot", "odom"]
 
 # Observation params that simulate sensing errors in training; real data brings its own.
 _TRAINING_NOISE = ("position_noise", "velocity_noise", "miss_prob")
+
+MAP_FROM_CONFIG = "config"
+"""The ``map`` that asks for the map the run config names (``world.map``), explicitly."""
+MAP_OBSERVATIONS = ("path",)
+"""Observation types computed on the robot's map."""
 
 
 class BridgeError(ValueError):
@@ -289,6 +303,7 @@ class NavEnvAdapter:
         unseen_range: float | None = None,
         map_to_odom: tuple[float, float, float] = (0.0, 0.0, 0.0),
         person_gate: float = 0.6,
+        map: StaticMap | str | Path | None = None,
     ) -> None:
         self.config = EnvConfig.load(config)
         cfg = self.config
@@ -304,9 +319,11 @@ class NavEnvAdapter:
         self.constraints: tuple[Constraint, ...] = ()
         self._told = RegionSet.of(())
         self.task: TaskMode | None = None
-        # The path observation descends a distance field on the map the robot is given
-        # (config.world.map, no random clutter) with the told constraints drawn in.
+        # The path observation descends a distance field on the robot's map (set_map; no
+        # random clutter) with the told constraints drawn in.
         self.guidance: Guidance | None = None
+        self.map: StaticMap | None = None
+        """The robot's map (map frame), None until given."""
         self._world: World | None = None
         self.person_gate = person_gate
         self._memory = _PersonMemory()
@@ -321,6 +338,8 @@ class NavEnvAdapter:
         self.observation_type = build_observation(self, types, cfg.observation.flatten)
         self.observation_space = self.observation_type.space()
         self.action_space = self.robot.action_space()
+        if map is not None:
+            self.set_map(map)
 
     @classmethod
     def from_run(cls, model: str | Path, **kwargs: Any) -> NavEnvAdapter:
@@ -349,7 +368,55 @@ class NavEnvAdapter:
         obstacles merged into the scan."""
         return self._told.segments
 
+    @property
+    def needs_map(self) -> bool:
+        """Whether the observation is computed on the robot's map (the ``path`` subgoal)."""
+        return any(t in self.config.observation.types for t in MAP_OBSERVATIONS)
+
+    def no_map_message(self) -> str:
+        """Why there is no observation without a map, and how to give one."""
+        types = ", ".join(t for t in MAP_OBSERVATIONS if t in self.config.observation.types)
+        return (
+            f"the policy observes the {types} subgoal, computed on the robot's map, and no map "
+            f"was given: pass --map MAP (lim2n replay) or the ROS parameter map:=MAP or "
+            f"map_topic:=/map (a Nav2 map YAML, a lim2n map YAML or a built-in map name); "
+            f"--map {MAP_FROM_CONFIG} / map:={MAP_FROM_CONFIG} uses the map the run config "
+            f"names ({self.config.world.map!r}), which is only right if the robot is there"
+        )
+
+    def require_map(self) -> None:
+        """Raise :class:`BridgeError` when the observation needs a map and none is set."""
+        if self.needs_map and self.map is None:
+            raise BridgeError(self.no_map_message())
+
     # -- inputs ------------------------------------------------------------------------
+    def set_map(self, map: StaticMap | str | Path) -> None:
+        """The robot's map, in the map frame: a :class:`StaticMap` (e.g. from a
+        ``nav_msgs/OccupancyGrid``), a Nav2 map YAML, a lim2n map YAML, a built-in map name,
+        or ``"config"`` for the map the run config names. The path subgoal is computed on
+        it from now on (a mission's guidance is rebuilt)."""
+        if isinstance(map, StaticMap):
+            smap = map
+        else:
+            name = self.config.world.map if str(map) == MAP_FROM_CONFIG else map
+            try:
+                smap = StaticMap.load(name)
+            except ValueError as exc:  # MapError: names the file, the entry and the field
+                raise BridgeError(f"robot map: {exc}") from exc
+        self.map = smap
+        self._world = None
+        if self.mission is not None:
+            self._update_guidance()
+
+    def _update_guidance(self) -> None:
+        """The path observation's field on the robot's map with the told constraints."""
+        if not self.needs_map or self.map is None:
+            self.guidance = None
+            return
+        if self._world is None:
+            self._world = World(self.config.world, static_map=self.map)
+        self.guidance = Guidance.for_world(self._world, self.constraints, self.config.robot.radius)
+
     def set_map_to_odom(self, x: float, y: float, yaw: float) -> None:
         """The pose of the odometry frame in the map frame (from localisation)."""
         t = (float(x), float(y), float(yaw))
@@ -379,10 +446,7 @@ class NavEnvAdapter:
         self.mission = mission
         self.constraints = told
         self._told = RegionSet.of(told)
-        if "path" in self.config.observation.types:
-            if self._world is None:
-                self._world = World(self.config.world)
-            self.guidance = Guidance.for_world(self._world, told, self.config.robot.radius)
+        self._update_guidance()
         # Following with no destination never completes.
         self.goal = np.array(mission.goal if mission.goal is not None else (math.inf, math.inf))
         old = self.crowd
@@ -490,6 +554,8 @@ class NavEnvAdapter:
         """Empty when :meth:`observe` can run; else what is missing."""
         if self.mission is None:
             return "no mission"
+        if self.needs_map and self.map is None:
+            return self.no_map_message()
         if not self.has_scan:
             return "no scan yet"
         if not self.has_odometry:

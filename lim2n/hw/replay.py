@@ -6,6 +6,10 @@ scan, so the stop rules (stale inputs, NaN, a blocked scanner) apply as on the r
 open loop: the recording's robot was driven by someone else, so the commands say what the
 policy would have done at each moment, not where it would have gone.
 
+``--map MAP`` is the map the robot was on when it recorded (its Nav2 map YAML, a lim2n map
+or a built-in name; ``config``: the one the model's run config names): the ``path`` subgoal
+is computed on it, so a model that observes it needs one.
+
 Needs ``pip install 'lim2n[hw]'`` (rosbags, matplotlib).
 """
 
@@ -22,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from lim2n.envs.static_map import StaticMap
 from lim2n.hw.controller import BridgeController, ControllerConfig, controller_for
 from lim2n.hw.messages import (
     PERSON_CONVERTERS,
@@ -48,14 +53,16 @@ COLUMNS = (
     "goal_distance",
     "min_range",
     "persons",
+    "subgoal_bearing",
     "vx",
     "vy",
     "w",
     "reason",
 )
 """CSV columns: time since the bag's start (s), robot pose in map (m, rad), measured speeds,
-g^t (map), distance to it, nearest merged-scan range (m), persons tracked, the command
-(m/s, m/s, rad/s) and why the robot was stopped (empty while driving)."""
+g^t (map), distance to it, nearest merged-scan range (m), persons tracked, the bearing of
+the path subgoal the policy saw (rad, left positive; NaN when it observes none or did not
+drive), the command (m/s, m/s, rad/s) and why the robot was stopped (empty while driving)."""
 
 
 @dataclass
@@ -69,6 +76,8 @@ class ReplayResult:
     """Role (scan, odom, persons) -> topic used."""
     scans: np.ndarray | None = None
     """The merged scans the policy saw, (ticks, beams) in m (NaN before the first scan)."""
+    map_name: str | None = None
+    """The robot's map the path subgoal was computed on (None: the model needs none)."""
 
     @property
     def driving(self) -> int:
@@ -140,14 +149,17 @@ def replay(
     laser_yaw: float = 0.0,
     config: ControllerConfig | None = None,
     plot: bool = True,
+    map: StaticMap | str | Path | None = None,
 ) -> ReplayResult:
-    """Replay ``bag`` through ``model``; write ``out/commands.csv`` and ``out/replay.png``."""
+    """Replay ``bag`` through ``model``; write ``out/commands.csv`` and ``out/replay.png``.
+    ``map`` is the robot's map (see the module docstring); a model that observes the path
+    subgoal is refused without one (:class:`BridgeError`)."""
     highlevel, typesys = _import_rosbags()
     bag = Path(bag)
     if not bag.exists():
         raise ValueError(f"bag {bag}: no such file or folder")
     cfg = dataclasses.replace(config or ControllerConfig(), persons_frame=persons_frame)
-    ctl = controller_for(model, cfg, laser_yaw=laser_yaw, map_to_odom=map_to_odom)
+    ctl = controller_for(model, cfg, laser_yaw=laser_yaw, map_to_odom=map_to_odom, map=map)
     error = ctl.on_mission(mission)
     if error:
         raise ValueError(error)
@@ -170,6 +182,7 @@ def replay(
                 raise ValueError(f"the bag has no {role} topic; its topics: {topics}")
         result = _run(reader, ctl, roles, topics, out)
     result.topics = {k: v for k, v in roles.items() if v}
+    result.map_name = ctl.adapter.map.name if ctl.adapter.map is not None else None
     if plot:
         result.plot_path = write_plot(result, out / "replay.png", ctl)
     return result
@@ -201,6 +214,7 @@ def _run(
             ctl.on_persons(to_persons(msg), now)
         elif role == "scan":
             ctl.on_scan(scan_from_msg(msg), now)
+            ctl.last_observation = None
             cmd = ctl.tick(now)
             target = cmd.target or (math.nan, math.nan)
             r = a.robot
@@ -217,6 +231,7 @@ def _run(
                     "goal_distance": math.hypot(target[0] - r.x, target[1] - r.y),
                     "min_range": float(a.scan.min()),
                     "persons": len(a.crowd),
+                    "subgoal_bearing": _subgoal_bearing(ctl.last_observation),
                     "vx": cmd.vx,
                     "vy": cmd.vy,
                     "w": cmd.w,
@@ -235,6 +250,14 @@ def _run(
             )
     result.scans = np.array(scans)
     return result
+
+
+def _subgoal_bearing(obs: Any) -> float:
+    """The path subgoal's bearing (rad) in an observation, NaN where it has none."""
+    if not isinstance(obs, dict) or "path" not in obs:
+        return math.nan
+    sin, cos = float(obs["path"][0]), float(obs["path"][1])
+    return math.atan2(sin, cos)
 
 
 def write_plot(result: ReplayResult, path: Path, ctl: BridgeController) -> Path:
@@ -282,6 +305,10 @@ def write_plot(result: ReplayResult, path: Path, ctl: BridgeController) -> Path:
     )
     ax_b = ax_goal.twinx()
     ax_b.plot(t, bearing, color="tab:orange", label="bearing (deg)")
+    if np.isfinite(col["subgoal_bearing"]).any():
+        sub = np.degrees(col["subgoal_bearing"])
+        ax_b.plot(t, sub, ".", color="tab:purple", ms=3, label="path subgoal bearing (deg)")
+        ax_b.legend(loc="upper right", fontsize="small")
     ax_b.set_ylabel("bearing of g^t (deg)")
     ax_goal.set_ylabel("distance (m)")
     ax_goal.legend(loc="upper left")
@@ -304,6 +331,13 @@ def write_plot(result: ReplayResult, path: Path, ctl: BridgeController) -> Path:
         )
     ax_cmd.set_xlabel("time since bag start (s)")
     ax_cmd.legend(loc="upper right", fontsize="small")
+    robot_map = ctl.adapter.map
+    if robot_map is not None:
+        from matplotlib.collections import LineCollection
+
+        walls = robot_map.segments().reshape(-1, 2, 2)
+        ax_xy.add_collection(LineCollection(list(walls), colors="0.55", linewidths=0.8))
+        ax_xy.set_title(f"map {robot_map.name}", fontsize="small")
     ax_xy.plot(col["x"], col["y"], label="robot (recorded)")
     ax_xy.plot(col["target_x"], col["target_y"], "x", color="tab:green", label="g^t")
     for seg in ctl.adapter.told_segments:
@@ -341,6 +375,7 @@ def main(args: Any) -> int:
             laser_yaw=args.laser_yaw,
             config=config,
             plot=not args.no_plot,
+            map=args.map,
         )
     except BridgeError as exc:
         raise ValueError(str(exc)) from exc
@@ -353,6 +388,7 @@ def main(args: Any) -> int:
         "driving": result.driving,
         "stopped": reasons,
         "topics": result.topics,
+        "map": result.map_name,
         "csv": str(result.csv_path),
         "plot": str(result.plot_path) if result.plot_path else None,
     }

@@ -5,9 +5,14 @@ Run it from a shell where a ROS 2 install is sourced (rclpy is not on PyPI)::
 
     source /opt/ros/humble/setup.bash
     python -m lim2n.hw.ros_node --ros-args -p model:=runs/sac-0/model.zip \\
+        -p map:=maps/flat.yaml \\
         -p persons_type:=spencer -p persons_topic:=/spencer/perception/tracked_persons
 
-then publish a ``lim2n parse`` plan as a ``std_msgs/String`` on ``mission_topic``. Every
+(``-p map_topic:=/map`` instead takes the map as a ``nav_msgs/OccupancyGrid`` from
+``map_server`` or SLAM), then publish a ``lim2n parse`` plan as a ``std_msgs/String`` on
+``mission_topic``. A model that observes the path subgoal needs the robot's map, in the
+frame of the mission; the node refuses to start without ``map`` or ``map_topic``
+(``map:=config`` uses the map of the model's run config, on purpose only). Every
 decision (stale inputs, NaN, limits, the command) is made by
 :class:`~lim2n.hw.controller.BridgeController`; this module only wires ROS to it. It
 publishes a zero ``Twist`` whenever the controller stops, and on shutdown (Ctrl-C).
@@ -39,6 +44,13 @@ class NodeParams:
 
     model: str = ""
     """Path to the trained ``model.zip`` inside its run folder (required)."""
+    map: str = ""
+    """The robot's map for the path subgoal: a Nav2 map YAML, a lim2n map YAML or a
+    built-in name; ``config``: the map the model's run config names; empty: none (or
+    ``map_topic``)."""
+    map_topic: str = ""
+    """``nav_msgs/OccupancyGrid`` topic (e.g. ``/map``) whose messages become the robot's
+    map, replacing ``map`` when one arrives; empty: no subscription."""
     scan_topic: str = "/scan"
     odom_topic: str = "/odom"
     persons_topic: str = "/spencer/perception/tracked_persons"
@@ -112,8 +124,10 @@ class NodeParams:
             self.model,
             self.controller_config(),
             self.torch_threads,
+            map_later=bool(self.map_topic),
             laser_yaw=self.laser_yaw,
             map_to_odom=tuple(self.map_to_odom),
+            map=self.map or None,
         )
         if self.use_tf:
             ctl.faults["map_to_odom"] = "no map->odom transform from tf yet"
@@ -135,9 +149,9 @@ def make_node(params: NodeParams | None = None) -> Any:
     """The node (``rclpy`` must be initialised). ``params`` None: read the ROS parameters."""
     import_ros()
     from geometry_msgs.msg import PoseArray, Twist
-    from nav_msgs.msg import Odometry
+    from nav_msgs.msg import OccupancyGrid, Odometry
     from rclpy.node import Node
-    from rclpy.qos import qos_profile_sensor_data
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
     from sensor_msgs.msg import LaserScan
     from std_msgs.msg import String
 
@@ -156,6 +170,14 @@ def make_node(params: NodeParams | None = None) -> Any:
             self.create_subscription(LaserScan, p.scan_topic, self._on_scan, sensor)
             self.create_subscription(Odometry, p.odom_topic, self._on_odom, sensor)
             self.create_subscription(String, p.mission_topic, self._on_mission, 10)
+            if p.map_topic:
+                # map_server and SLAM publish /map once, latched: transient local, reliable.
+                latched = QoSProfile(
+                    depth=1,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                )
+                self.create_subscription(OccupancyGrid, p.map_topic, self._on_map, latched)
             if p.persons_type != "none":
                 if p.persons_type == "spencer":
                     try:
@@ -215,6 +237,18 @@ def make_node(params: NodeParams | None = None) -> Any:
 
         def _on_persons(self, msg: Any) -> None:
             self.ctl.on_persons(self._to_persons(msg), self._now())
+
+        def _on_map(self, msg: Any) -> None:
+            self.ctl.on_map(msg, self._now(), self.params.map_topic)
+            error = self.ctl.faults.get("map")
+            if error:
+                self.get_logger().error(error)
+            else:
+                info = msg.info
+                self.get_logger().info(
+                    f"map from {self.params.map_topic}: {info.width} x {info.height} cells "
+                    f"at {info.resolution:g} m"
+                )
 
         def _on_mission(self, msg: Any) -> None:
             error = self.ctl.on_mission(msg.data, self._now())

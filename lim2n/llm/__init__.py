@@ -43,7 +43,8 @@ def parse_instruction(
 ) -> dict[str, Any]:
     """The DESIGN.md plan for an instruction; ``clarify`` is set when it needs an answer.
 
-    ``map`` is a built-in map name, a map YAML path or a loaded map; ``backend`` is
+    ``map`` is a built-in map name, a map YAML path (a Nav2 map YAML too) or a loaded map;
+    its objects and regions (rooms) are the places a plan may name; ``backend`` is
     ``"rules"`` (offline, the default) or ``"openai"`` (any OpenAI-compatible server; see
     :class:`lim2n.llm.openai_backend.OpenAIConfig` for ``backend_options``).
     """

@@ -75,18 +75,13 @@ def grammar(smap: SemanticMap) -> str:
         words = phrase.lower().replace("_", " ").replace("-", " ").split()
         return " ".join(words) if words and all(w in known for w in words) else None
 
-    places = sorted(
-        {
-            p
-            for o in smap.static_map.objects
-            for p in map(sayable, (o.name, *o.aliases))
-            if p is not None
-        }
-    )
+    m = smap.static_map
+    names = [(o.name, *o.aliases) for o in m.objects] + [(r.name, *r.aliases) for r in m.regions]
+    places = sorted({p for phrases in names for p in map(sayable, phrases) if p is not None})
     people = sorted({p for p in (sayable(x.name) for x in smap.people) if p is not None})
     if not places:
         raise ValueError(
-            f"map {smap.name!r}: no object name can be spoken (none in the dictionary)"
+            f"map {smap.name!r}: no object or region name can be spoken (none in the dictionary)"
         )
     person = ["( vip | person | number ) <number>", *people]
     body = _COMMAND_RULES.replace("{numbers}", " | ".join(_NUMBERS))

@@ -16,8 +16,12 @@ from lim2n.llm.words import Role
 
 
 def places(smap: SemanticMap) -> str:
-    """The map's objects as a list for a question ("fridge, kitchen counter, ...")."""
-    return ", ".join(smap.spoken_name(n) for n in smap.object_names)
+    """The map's places as a list for a question: its regions (rooms), then its objects
+    ("kitchen, hallway, fridge, kitchen counter, ..."); a map that names nothing says so."""
+    names = [*smap.region_names, *smap.object_names]
+    if not names:
+        return "none are named on this map (click the goal on the map instead)"
+    return ", ".join(smap.spoken_name(n) for n in names)
 
 
 def people_list(smap: SemanticMap) -> str:
@@ -68,7 +72,7 @@ def what_to_do_with(smap: SemanticMap, who: str) -> str:
 
 
 def not_on_map(smap: SemanticMap, name: str) -> str:
-    """A plan names an object the map does not have."""
+    """A plan names a place the map does not have."""
     return f"There is no {name!r} on the map. Which of these do you mean: {places(smap)}?"
 
 
@@ -132,10 +136,18 @@ def elsewhere(reason: object) -> str:
 
 
 def go_and_avoid(smap: SemanticMap, name: str) -> str:
-    """One object is both a destination and a place to keep away from."""
+    """One place is both a destination and a place to keep away from."""
     return (
         f"You asked me both to go to the {smap.spoken_name(name)} and to keep away "
         "from it. Which one should I do?"
+    )
+
+
+def place_in_avoided_region(smap: SemanticMap, place: str, region: str) -> str:
+    """The goal or a via point lies in a region the plan also keeps out of."""
+    return (
+        f"The {smap.spoken_name(place)} is in the {smap.spoken_name(region)}, which you asked "
+        "me to keep out of. Should I go there, or stay out?"
     )
 
 

@@ -7,13 +7,15 @@ import json
 import sys
 from typing import Any
 
+MAP_HELP = "built-in map name, lim2n map YAML or Nav2 map_server YAML (default: apartment)"
+
 
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``parse`` and ``listen`` on the ``lim2n`` parser (handlers import lazily)."""
     parse = sub.add_parser(
         "parse", help="turn an instruction into a plan (JSON): task, goal, via, constraints"
     )
-    parse.add_argument("--map", default="apartment", help="map YAML path or built-in map name")
+    parse.add_argument("--map", default="apartment", help=MAP_HELP)
     parse.add_argument(
         "--json",
         required=True,
@@ -24,7 +26,7 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     parse.set_defaults(func=parse_command)
     listen = sub.add_parser("listen", help="speech to plan: transcribe a WAV file, then parse")
     listen.add_argument("wav", help="recording (WAV, mono; 16 kHz best)")
-    listen.add_argument("--map", default="apartment", help="map YAML path or built-in map name")
+    listen.add_argument("--map", default="apartment", help=MAP_HELP)
     listen.add_argument(
         "--no-grammar", action="store_true", help="decode with the open language model only"
     )

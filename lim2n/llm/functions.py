@@ -1,15 +1,21 @@
-"""The function library: map object names to shapely geometry, goals and via points.
+"""The function library: map place names to shapely geometry, goals and via points.
 
 The paper's LLM backbone does not compute coordinates itself; it names objects and
 distances, and functions like ``expand_location(position, r)`` turn them into geometry.
 Here the interpreter (:mod:`lim2n.llm.interpreter`) calls these functions with the names
 of a validated plan, so no model output is ever executed.
+
+A place is a map object or a region (a room, a zone). The goal at an object is a free spot
+in front of it (:meth:`FunctionLibrary.approach_point`); the goal in a region is the free
+spot inside it with the most room (:meth:`FunctionLibrary.region_point`). Both must be
+reachable from the map's main free area.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -21,7 +27,7 @@ from lim2n.llm.semantic_map import SemanticMap
 
 if TYPE_CHECKING:
     from lim2n.envs.constraints import PotentialObstacle, SafetyZone, ViaPoint
-    from lim2n.envs.static_map import MapObject
+    from lim2n.envs.static_map import MapObject, Region
     from lim2n.envs.world import World
 
 ROBOT_RADIUS = 0.2
@@ -33,6 +39,9 @@ STANDOFF = 0.55
 stops a hand's width (0.35 m) short of the object."""
 MAX_REACH = 1.0
 """Farthest a point "at" an object may lie from its footprint, in m."""
+NEARBY = MAX_REACH + 1.5
+"""Geometry farther than this (m) from an object cannot change where its approach point goes
+(the room there is capped well below it)."""
 
 
 class FunctionError(ValueError):
@@ -41,7 +50,7 @@ class FunctionError(ValueError):
 
 @dataclass
 class FunctionLibrary:
-    """Geometry for the names of one semantic map; points are cached per object."""
+    """Geometry for the names of one semantic map; points are cached per place."""
 
     smap: SemanticMap
     robot_radius: float = ROBOT_RADIUS
@@ -51,10 +60,11 @@ class FunctionLibrary:
     _free: tuple[np.ndarray, tuple[float, float]] | None = field(default=None, repr=False)
     _points: dict[str, tuple[float, float]] = field(default_factory=dict, repr=False)
 
-    # -- geometry of objects -------------------------------------------------------------
+    # -- geometry of places --------------------------------------------------------------
     def footprint(self, name: str) -> Polygon:
-        """The object's footprint (rotated by its yaw) as a shapely polygon."""
-        return self._object(name).shape
+        """The object's footprint (rotated by its yaw), or the region's area, as a shapely
+        polygon."""
+        return self._place(name).shape
 
     def expand_location(self, name: str, r: float) -> Polygon:
         """The paper's ``expand_location(position, r)``: the footprint buffered by ``r`` m."""
@@ -64,7 +74,8 @@ class FunctionLibrary:
         return poly if r == 0 else poly.buffer(r, quad_segs=4)
 
     def potential_obstacle(self, name: str, margin: float = 0.0) -> PotentialObstacle:
-        """A laser-invisible object (a carpet) as a potential obstacle: its footprint."""
+        """Something the laser cannot see as a potential obstacle: a carpet's footprint, or
+        a region's area ("keep out of the bedroom")."""
         from lim2n.envs.constraints import PotentialObstacle
 
         return PotentialObstacle(
@@ -88,11 +99,24 @@ class FunctionLibrary:
             )
         return zone
 
-    def via_point(self, name: str, radius: float = 0.5) -> ViaPoint:
-        """A via point on the object's free side (see :meth:`approach_point`)."""
+    def via_point(
+        self, name: str, radius: float = 0.5, keep_out: Sequence[shapely.Geometry] = ()
+    ) -> ViaPoint:
+        """A via point at the place (see :meth:`goal_point`)."""
         from lim2n.envs.constraints import ViaPoint
 
-        return ViaPoint(xy=self.approach_point(name), name=self._canonical(name), radius=radius)
+        xy = self.goal_point(name, keep_out)
+        return ViaPoint(xy=xy, name=self._canonical(name), radius=radius)
+
+    def goal_point(
+        self, name: str, keep_out: Sequence[shapely.Geometry] = ()
+    ) -> tuple[float, float]:
+        """Where the robot goes for the place ``name``: in front of an object
+        (:meth:`approach_point`), inside a region (:meth:`region_point`, away from
+        ``keep_out``)."""
+        if self.smap.is_region(name):
+            return self.region_point(name, keep_out)
+        return self.approach_point(name)
 
     def approach_point(self, name: str) -> tuple[float, float]:
         """A point in front of the object on its free side, where the robot can stop.
@@ -103,23 +127,67 @@ class FunctionLibrary:
         in the map's main free region (so it is reachable). Of the sides, the one with the
         most room wins, ties going to the side that faces the middle of the free space.
         """
-        key = self._canonical(name)
+        key = self._object(name).name
         if key not in self._points:
             self._points[key] = self._approach(key)
         return self._points[key]
 
+    def region_point(
+        self, name: str, keep_out: Sequence[shapely.Geometry] = ()
+    ) -> tuple[float, float]:
+        """The free point inside the region with the most room, where the robot can stop.
+
+        Candidates are the raster cells whose centres lie in the region, are free for the
+        robot radius plus the extra clearance (walls, laser-visible objects and the
+        occupancy grid's blocked cells) and lie in the map's main free region (so they are
+        reachable), with the robot's body clear of ``keep_out`` (the areas of the plan's
+        constraints). The room at a cell is its clearance, but at most its depth inside the
+        region, so the point lies well inside a room, not in its doorway; ties go to the
+        larger clearance, then to the point nearest the region's centroid, then to the
+        raster order: the same map gives the same point.
+        """
+        region = self._region(name)
+        if keep_out:
+            return self._region_point(region, keep_out)
+        if region.name not in self._points:
+            self._points[region.name] = self._region_point(region, ())
+        return self._points[region.name]
+
     # -- internals ---------------------------------------------------------------------
+    def _place(self, name: str) -> MapObject | Region:
+        try:
+            return self.smap.place(name)
+        except KeyError as exc:
+            raise FunctionError(self._no_such(name)) from exc
+
     def _object(self, name: str) -> MapObject:
         try:
             return self.smap.object(name)
         except KeyError as exc:
+            raise FunctionError(self._no_such(name)) from exc
+
+    def _region(self, name: str) -> Region:
+        try:
+            return self.smap.region(name)
+        except KeyError as exc:
+            regions = ", ".join(self.smap.region_names) or "none"
             raise FunctionError(
-                f"no object {name!r} on map {self.smap.name!r} "
-                f"(objects: {', '.join(self.smap.object_names)})"
+                f"no region {name!r} on map {self.smap.name!r} (regions: {regions})"
             ) from exc
 
+    def _no_such(self, name: str) -> str:
+        if not self.smap.region_names:
+            return (
+                f"no object {name!r} on map {self.smap.name!r} "
+                f"(objects: {', '.join(self.smap.object_names)})"
+            )
+        return (
+            f"no object or region {name!r} on map {self.smap.name!r} "
+            f"(places: {', '.join(self.smap.place_names)})"
+        )
+
     def _canonical(self, name: str) -> str:
-        return self._object(name).name
+        return self._place(name).name
 
     def world(self) -> World:
         """The map's raster world (built on first use; costs a few ms)."""
@@ -130,30 +198,36 @@ class FunctionLibrary:
         return self._world
 
     def _free_region(self) -> tuple[np.ndarray, tuple[float, float]]:
-        """Mask of the largest region a robot with clearance fits in, and its centroid."""
+        """Mask of where a robot with clearance may stop and can get to (:meth:`_reachable`),
+        and its centroid."""
         if self._free is None:
-            import cv2
-
             world = self.world()
             need = self.robot_radius + self.clearance + world.config.resolution
-            mask = (world.clearance >= need).astype(np.uint8)
-            n, labels = cv2.connectedComponents(mask, connectivity=8)
-            counts = np.bincount(labels.ravel(), minlength=n)
-            counts[0] = 0
-            region = labels == int(np.argmax(counts))
+            region = self._reachable() & (world.clearance >= need)
             rows, cols = np.nonzero(region)
+            if rows.size == 0:  # nowhere to stop: every point is refused, the centre is moot
+                rows, cols = np.array([world.shape[0] / 2]), np.array([world.shape[1] / 2])
             centre = world.to_metres(cols.mean(), rows.mean())
             self._free = (region, (float(centre[0]), float(centre[1])))
         return self._free
 
     def _others(self, name: str) -> shapely.Geometry:
-        """Everything laser-visible on the map except the object ``name`` itself."""
+        """Everything laser-visible on the map near the object ``name``, except the object
+        itself (on an occupancy map, the grid's blocked cells under it are left out too)."""
         m = self.smap.static_map
+        x0, y0, x1, y1 = m.bounds
         parts: list[shapely.Geometry] = [
-            shapely.geometry.LinearRing([(0, 0), (m.width, 0), (m.width, m.height), (0, m.height)])
+            shapely.geometry.LinearRing([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
         ]
         parts += [shapely.geometry.LineString(w) for w in m.walls]
         parts += [o.shape for o in m.objects if o.laser_visible and o.name != name]
+        if m.grid is not None:
+            own = self.footprint(name)
+            parts.append(
+                _segments_near(m.grid.segments(), own.buffer(NEARBY)).difference(
+                    own.buffer(1.5 * m.grid.resolution)
+                )
+            )
         return shapely.union_all(parts)
 
     def _room(self, xy: np.ndarray, others: shapely.Geometry) -> float:
@@ -211,3 +285,73 @@ class FunctionLibrary:
                 f"{self.robot_radius:g} m; move the object or pick another"
             )
         return best[1]
+
+    def _reachable(self) -> np.ndarray:
+        """Cells the robot's body can get to from the map's main free area: the largest
+        connected region where it fits (its radius plus one cell), and those cells only."""
+        import cv2
+
+        world = self.world()
+        body = self.robot_radius + world.config.resolution
+        fits = (world.clearance >= body).astype(np.uint8)
+        n, labels = cv2.connectedComponents(fits, connectivity=8)
+        if n < 2:  # the body fits nowhere
+            return np.zeros(labels.shape, dtype=bool)
+        counts = np.bincount(labels.ravel(), minlength=n)
+        counts[0] = 0
+        return np.asarray(labels == int(np.argmax(counts)))
+
+    def _region_point(
+        self, region: Region, keep_out: Sequence[shapely.Geometry]
+    ) -> tuple[float, float]:
+        world = self.world()
+        m = self.smap.static_map
+        area = region.shape
+        need = self.robot_radius + self.clearance
+        xmin, ymin, xmax, ymax = area.bounds
+        corners = world.to_pixel(np.array([[xmin, ymax], [xmax, ymin]]))
+        rows_n, cols_n = world.shape
+        c0, r0 = np.clip(np.floor(corners[0]).astype(int), 0, [cols_n - 1, rows_n - 1])
+        c1, r1 = np.clip(np.ceil(corners[1]).astype(int), 0, [cols_n - 1, rows_n - 1])
+        rows, cols = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]
+        rows, cols = rows.ravel(), cols.ravel()
+        xy = world.to_metres(cols, rows)
+        x, y = xy[:, 0], xy[:, 1]
+        ok = shapely.contains_xy(area, x, y) & self._free_region()[0][rows, cols]
+        room = world.clearance[rows, cols].astype(np.float64)
+        # On an occupancy map the objects are meant to be in the grid already; counting
+        # their footprints again costs nothing there and keeps goals off them everywhere.
+        solid = [o.shape for o in m.objects if o.laser_visible]
+        if solid:
+            room = np.minimum(room, shapely.distance(shapely.union_all(solid), shapely.points(xy)))
+        ok &= room >= need
+        if keep_out:
+            away = shapely.distance(shapely.union_all(list(keep_out)), shapely.points(xy))
+            ok &= away >= self.robot_radius + 1e-6
+        if not ok.any():
+            avoid = " outside the places to keep away from" if keep_out else ""
+            raise FunctionError(
+                f"no free spot in {region.name!r}{avoid} that a robot of radius "
+                f"{self.robot_radius:g} m can reach; pick another place"
+            )
+        x, y, room = x[ok], y[ok], room[ok]
+        depth = shapely.distance(area.exterior, shapely.points(np.column_stack([x, y])))
+        score = np.round(np.minimum(room, depth), 6)
+        centre = area.centroid
+        to_centre = np.round(np.hypot(x - centre.x, y - centre.y), 6)
+        # lexsort: the last key is the primary one; ties fall to the earlier keys.
+        order = np.lexsort((np.arange(x.size), to_centre, -np.round(room, 6), -score))
+        best = int(order[0])
+        return round(float(x[best]), 2), round(float(y[best]), 2)
+
+
+def _segments_near(segments: np.ndarray, area: shapely.Geometry) -> shapely.Geometry:
+    """The segments (m, 4) whose bounding boxes meet ``area``'s, as one geometry."""
+    xmin, ymin, xmax, ymax = area.bounds
+    lo = np.minimum(segments[:, :2], segments[:, 2:])
+    hi = np.maximum(segments[:, :2], segments[:, 2:])
+    near = (hi[:, 0] >= xmin) & (lo[:, 0] <= xmax) & (hi[:, 1] >= ymin) & (lo[:, 1] <= ymax)
+    picked = segments[near].reshape(-1, 2, 2)
+    if picked.shape[0] == 0:
+        return shapely.geometry.GeometryCollection()
+    return shapely.multilinestrings(shapely.linestrings(picked))

@@ -1,9 +1,11 @@
 """From a validated plan of names to the DESIGN.md plan JSON, through the function library.
 
 Backends (the offline rules or an LLM) produce a :class:`PlanSpec`: the task, the VIP id
-and *names* of map objects with margins. Nothing they produce is executed; this
-interpreter checks the names against the map, asks for clarification where the plan is
-incomplete or contradictory, and calls the function library for every coordinate.
+and *names* of map places (objects or regions) with margins. Nothing they produce is
+executed; this interpreter checks the names against the map, asks for clarification where
+the plan is incomplete or contradictory, and calls the function library for every
+coordinate. A region is a place, never a hazard: the goal in it is a free spot inside, and
+keeping out of it is a potential obstacle over its area.
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
+
+import shapely
 
 from lim2n.llm import clarify
 from lim2n.llm.functions import FunctionError, FunctionLibrary
@@ -29,7 +33,8 @@ DEFAULT_SAFETY_MARGIN = 0.3
 
 @dataclass
 class ConstraintSpec:
-    """Keep away from (or off) a named object; ``kind`` None lets the map decide."""
+    """Keep away from (or off, or out of) a named place; ``kind`` None lets the map decide
+    (a region is always a potential obstacle)."""
 
     object: str
     margin: float | None = None
@@ -93,23 +98,42 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
             return ask(clarify.go_and_avoid(smap, name))
 
     try:
-        if goal is not None and spec.task != "follow":
+        # Points at objects first, then the constraints, then the points in regions, which
+        # keep clear of the constraints (a room's free spot may lie beside the avoided rug).
+        if goal is not None and spec.task != "follow" and not smap.is_region(goal):
             plan["goal"] = {"name": goal, "xy": list(lib.approach_point(goal))}
-        if spec.task != "follow":
-            plan["via"] = [lib.via_point(v).to_dict() for v in _dedupe(via, goal)]
+        via_names = _dedupe(via, goal) if spec.task != "follow" else []
+        vias = {v: lib.via_point(v) for v in via_names if not smap.is_region(v)}
         constraints = []
+        zones: list[shapely.Geometry] = []
         for name, c in avoided.items():
             margin = c.margin
             if margin is not None and not (math.isfinite(margin) and 0 <= margin <= MAX_MARGIN):
                 return ask(clarify.margin_too_large(smap, name, margin, MAX_MARGIN))
-            kind = c.kind or (
-                "safety_zone" if smap.object(name).laser_visible else "potential_obstacle"
-            )
+            if smap.is_region(name):
+                kind: Kind = "potential_obstacle"
+            else:
+                kind = c.kind or (
+                    "safety_zone" if smap.object(name).laser_visible else "potential_obstacle"
+                )
             if kind == "potential_obstacle":
-                constraints.append(lib.potential_obstacle(name, margin or 0.0).to_dict())
+                po = lib.potential_obstacle(name, margin or 0.0)
+                constraints.append(po.to_dict())
+                zones.append(po.region)
             else:
                 r = DEFAULT_SAFETY_MARGIN if margin is None else margin
-                constraints.append(lib.safety_zone(name, r).to_dict())
+                zone = lib.safety_zone(name, r)
+                constraints.append(zone.to_dict())
+                zones.append(zone.region)
+        if goal is not None and spec.task != "follow" and smap.is_region(goal):
+            plan["goal"] = {"name": goal, "xy": list(lib.region_point(goal, zones))}
+        for v in via_names:
+            if v not in vias:
+                vias[v] = lib.via_point(v, keep_out=zones)
+        plan["via"] = [vias[v].to_dict() for v in via_names]
+        question = _inside_avoided_region(smap, lib, avoided, plan)
+        if question:
+            return ask(question)
     except FunctionError as exc:
         return ask(clarify.elsewhere(exc))
     plan["constraints"] = constraints
@@ -126,9 +150,30 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
 
 def _find(smap: SemanticMap, name: str) -> str | None:
     try:
-        return smap.object(name).name
+        return smap.place(name).name
     except KeyError:
         return None
+
+
+def _inside_avoided_region(
+    smap: SemanticMap,
+    lib: FunctionLibrary,
+    avoided: dict[str, ConstraintSpec],
+    plan: dict[str, Any],
+) -> str | None:
+    """The question to ask when the goal or a via point lies in a region the plan keeps out
+    of ("go to the fridge and keep out of the kitchen"), else None."""
+    regions = [name for name in avoided if smap.is_region(name)]
+    if not regions:
+        return None
+    stops = [(plan["goal"]["name"], plan["goal"]["xy"])] if plan["goal"]["xy"] else []
+    stops += [(v["name"], v["xy"]) for v in plan["via"]]
+    for region in regions:
+        area = lib.expand_location(region, avoided[region].margin or 0.0)
+        for place, xy in stops:
+            if area.distance(shapely.Point(xy)) < lib.robot_radius:
+                return clarify.place_in_avoided_region(smap, place, region)
+    return None
 
 
 def _canon(smap: SemanticMap, name: str) -> str:

@@ -108,6 +108,14 @@ Answer with one JSON object that follows the given schema, nothing else.
 """
 
 
+REGION_RULES = """\
+- Regions (rooms, areas) are places too: as goal or via, the robot goes to a free spot
+  inside the region ("go to the kitchen", "wait in the hallway"); as a constraint ("keep out
+  of the bedroom") use kind "potential_obstacle", margin 0 unless a distance is said.
+"""
+"""Added to :data:`RULES` for a map with regions (a map without keeps the prompt it had)."""
+
+
 class OpenAIBackend:
     """Parse instructions with an OpenAI-compatible chat model for one semantic map."""
 
@@ -141,9 +149,10 @@ class OpenAIBackend:
 
     def system_prompt(self) -> str:
         """The system message: role, the semantic map, the function library, the rules."""
+        rules = RULES + (REGION_RULES if self.smap.region_names else "")
         return (
             "You turn a user's instruction for a home robot into a navigation plan.\n\n"
-            f"Semantic map (metres):\n{self.smap.to_text()}\n\n{FUNCTIONS}\n{RULES}"
+            f"Semantic map (metres):\n{self.smap.to_text()}\n\n{FUNCTIONS}\n{rules}"
         )
 
     def parse(self, text: str) -> PlanSpec:
@@ -194,8 +203,8 @@ class OpenAIBackend:
         return self._schema_mod.to_spec(plan), "", []
 
     def _unknown_names(self, data: dict[str, Any]) -> list[str]:
-        """Object names in an answer that are not on the map (a hallucination)."""
-        names = set(self.smap.object_names)
+        """Place names in an answer that are not on the map (a hallucination)."""
+        names = set(self.smap.place_names)
         said: list[Any] = [data.get("goal")]
         via = data.get("via")
         if isinstance(via, list):

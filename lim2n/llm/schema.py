@@ -1,10 +1,10 @@
 """Pydantic plan models and the per-map JSON schema an LLM must answer in.
 
 The model answers in names, never coordinates: ``goal``, ``via`` and each constraint's
-``object`` are enums of the map's object names, so a server that enforces the schema
-cannot name something that is not there; margins are bounded and arrays capped (small
-models otherwise repeat items until they run out of tokens). Servers can fail open, so
-every answer is validated here again with the same models.
+``object`` are enums of the map's place names (its objects, then its regions), so a server
+that enforces the schema cannot name something that is not there; margins are bounded and
+arrays capped (small models otherwise repeat items until they run out of tokens). Servers
+can fail open, so every answer is validated here again with the same models.
 """
 
 from __future__ import annotations
@@ -28,14 +28,16 @@ __all__ = ["ValidationError", "plan_json_schema", "plan_model", "to_spec", "vali
 
 
 def plan_model(smap: SemanticMap) -> type[BaseModel]:
-    """The pydantic model of an LLM answer for this map (object names as enums)."""
-    return _plan_model(tuple(smap.object_names))
+    """The pydantic model of an LLM answer for this map (place names as enums)."""
+    return _plan_model(tuple(smap.place_names), bool(smap.region_names))
 
 
 @lru_cache(maxsize=32)
-def _plan_model(names: tuple[str, ...]) -> type[BaseModel]:
+def _plan_model(names: tuple[str, ...], regions: bool = False) -> type[BaseModel]:
     if not names:
-        raise ValueError("the map has no objects to name in a plan")
+        raise ValueError("the map has no objects or regions to name in a plan")
+    # A map without regions keeps the words (and so the schema) it always had.
+    thing = "object or region" if regions else "object"
     # Built at run time from the map's names, so the field types are plain values here.
     object_name: Any = Literal[names]
     strict = ConfigDict(extra="forbid")
@@ -44,7 +46,7 @@ def _plan_model(names: tuple[str, ...]) -> type[BaseModel]:
             Literal["potential_obstacle", "safety_zone"],
             Field(description="potential_obstacle for things the laser cannot see"),
         ),
-        "object": (object_name, Field(description="the map object to keep away from")),
+        "object": (object_name, Field(description=f"the map {thing} to keep away from")),
         "margin": (float, Field(ge=0.0, le=MAX_MARGIN, description="metres to keep")),
     }
     constraint: Any = create_model("Constraint", __config__=strict, **constraint_fields)
@@ -54,7 +56,7 @@ def _plan_model(names: tuple[str, ...]) -> type[BaseModel]:
             int | None,
             Field(ge=0, le=9999, description="id of the person to follow or guide"),
         ),
-        "goal": (object_name | None, Field(description="end goal object; null for follow")),
+        "goal": (object_name | None, Field(description=f"end goal {thing}; null for follow")),
         "via": (list[object_name], Field(max_length=MAX_ITEMS, description="in order")),
         "constraints": (list[constraint], Field(max_length=MAX_ITEMS)),
         "clarify": (

@@ -1,10 +1,14 @@
 """The semantic map the language layer reads: names, aliases and people over a StaticMap.
 
 The map file format is the one :class:`lim2n.envs.static_map.StaticMap` loads (DESIGN.md,
-"Semantic map YAML"); this module adds what language needs on top of it: phrase lookup
-with case, article, plural and spelling normalisation, head-noun matches that can be
-ambiguous ("the table" when there are two tables), people by name, and a compact text
-rendering of the map for an LLM prompt.
+"Semantic map YAML"), a Nav2 map included; this module adds what language needs on top of
+it: phrase lookup with case, article, plural and spelling normalisation, head-noun matches
+that can be ambiguous ("the table" when there are two tables), people by name, and a
+compact text rendering of the map for an LLM prompt.
+
+A *place* is anything a phrase can name: a map object (a fridge, a carpet) or a region (a
+room or zone: "the kitchen", "the hallway"). Objects and regions share one namespace (the
+map refuses a name used twice), so a :class:`Match` lists place names of either kind.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the env package pulls in numba and cv2; only load it when a map is read
-    from lim2n.envs.static_map import MapObject, Person, StaticMap
+    from lim2n.envs.static_map import MapObject, Person, Region, StaticMap
 
 _WORD = re.compile(r"[a-z0-9]+")
 
@@ -41,7 +45,16 @@ SYNONYMS: dict[str, tuple[str, ...]] = {
     "chair": ("seat",),
     "table": ("desk",),
     "stand": ("unit",),
+    "corridor": ("hallway", "hall", "passage"),
+    "hallway": ("corridor", "hall"),
+    "hall": ("hallway", "corridor"),
 }
+
+# Words that say "an area" and nothing more: a region's name ending in one ("sleeping room",
+# "cooking area") is not named by the bare word, so "the room" names no region.
+GENERIC_PLACE_WORDS = frozenset(
+    {"room", "area", "zone", "region", "place", "spot", "space", "part", "corner", "side"}
+)
 
 
 def singular(word: str) -> str:
@@ -70,10 +83,11 @@ def words(text: str) -> list[str]:
 
 @dataclass(frozen=True)
 class Match:
-    """What a phrase of the instruction names: one object, or several when ambiguous."""
+    """What a phrase of the instruction names: one place, or several when ambiguous."""
 
     objects: tuple[str, ...]
-    """Canonical object names; more than one means the phrase is ambiguous."""
+    """Canonical place names (objects or regions); more than one means the phrase is
+    ambiguous."""
     exact: bool
     """Whether the phrase is a full name or alias (not only a shared head noun)."""
 
@@ -105,6 +119,18 @@ class SemanticMap:
                     self._add(self._heads, toks[-1:], obj.name)
                     for syn in SYNONYMS.get(toks[-1], ()):
                         self._add(self._heads, (syn,), obj.name)
+        for region in self.static_map.regions:
+            for phrase in (region.name, *region.aliases):
+                toks = tuple(words(phrase))
+                if not toks:
+                    continue
+                self._add(self._phrases, toks, region.name)
+                if len(toks) > 1:
+                    self._add(self._phrases, ("".join(toks),), region.name)
+                for syn in SYNONYMS.get(toks[-1], ()):
+                    self._add(self._phrases, (*toks[:-1], syn), region.name)
+                if len(toks) > 1 and toks[-1] not in GENERIC_PLACE_WORDS:
+                    self._add(self._heads, toks[-1:], region.name)
         self.max_phrase = max((len(p) for p in self._phrases), default=1)
 
     @staticmethod
@@ -136,6 +162,16 @@ class SemanticMap:
         return [o.name for o in self.static_map.objects]
 
     @property
+    def region_names(self) -> list[str]:
+        """Canonical region names in map order."""
+        return [r.name for r in self.static_map.regions]
+
+    @property
+    def place_names(self) -> list[str]:
+        """Every name a plan may use: the objects, then the regions, in map order."""
+        return self.object_names + self.region_names
+
+    @property
     def people(self) -> tuple[Person, ...]:
         """The people the map names."""
         return self.static_map.people
@@ -143,6 +179,29 @@ class SemanticMap:
     def object(self, name: str) -> MapObject:
         """The object with this canonical name or alias."""
         return self.static_map.object(name)
+
+    def region(self, name: str) -> Region:
+        """The region with this canonical name or alias."""
+        return self.static_map.region(name)
+
+    def place(self, name: str) -> MapObject | Region:
+        """The object or region with this canonical name or alias; KeyError when neither."""
+        try:
+            return self.static_map.object(name)
+        except KeyError:
+            pass
+        try:
+            return self.static_map.region(name)
+        except KeyError:
+            raise KeyError(f"no object or region {name!r} on map {self.name!r}") from None
+
+    def is_region(self, name: str) -> bool:
+        """Whether ``name`` (canonical or an alias) names a region rather than an object."""
+        try:
+            self.static_map.object(name)
+        except KeyError:
+            return any(name == r.name or name in r.aliases for r in self.static_map.regions)
+        return False
 
     def lookup(self, tokens: tuple[str, ...]) -> Match | None:
         """What the (normalised) word sequence ``tokens`` names, if anything."""
@@ -167,14 +226,21 @@ class SemanticMap:
         return next((p for p in self.people if p.id == vip), None)
 
     def spoken_name(self, name: str) -> str:
-        """How to say an object's name in a question ("dining_table" → "dining table")."""
+        """How to say a place's name in a question ("dining_table" → "dining table")."""
         return name.replace("_", " ")
 
     # -- prompt text -------------------------------------------------------------------
     def to_text(self) -> str:
-        """A compact rendering for an LLM prompt: one line per object and per person."""
+        """A compact rendering for an LLM prompt: one line per object, per region and per
+        person."""
         m = self.static_map
-        lines = [f"map {m.name}: {m.width:g} x {m.height:g} m, origin at the lower-left corner"]
+        if m.origin == (0.0, 0.0):
+            lines = [f"map {m.name}: {m.width:g} x {m.height:g} m, origin at the lower-left corner"]
+        else:
+            x0, y0, x1, y1 = m.bounds
+            lines = [
+                f"map {m.name}: {m.width:g} x {m.height:g} m, x {x0:g}..{x1:g}, y {y0:g}..{y1:g}"
+            ]
         for o in m.objects:
             if o.center is not None and o.size is not None:
                 geom = (
@@ -194,6 +260,13 @@ class SemanticMap:
             if not o.laser_visible:
                 extra.append("the laser cannot see it")
             lines.append(f"- {o.name}: {geom}" + (f"; {'; '.join(extra)}" if extra else ""))
+        for r in m.regions:
+            xs, ys = r.polygon[:, 0], r.polygon[:, 1]
+            geom = f"region spanning x {xs.min():g}..{xs.max():g}, y {ys.min():g}..{ys.max():g}"
+            extra = ["a room or area to go to or be in, not an obstacle"]
+            if r.aliases:
+                extra.append("also called " + ", ".join(r.aliases))
+            lines.append(f"- {r.name}: {geom}; {'; '.join(extra)}")
         if m.people:
             lines.append("people: " + ", ".join(f"{p.name} (VIP id {p.id})" for p in m.people))
         return "\n".join(lines)

@@ -42,7 +42,7 @@ from lim2n.envs.constraints import (
     ViaPoint,
     vertices,
 )
-from lim2n.envs.static_map import StaticMap
+from lim2n.envs.static_map import MapObject, Region, StaticMap
 from lim2n.envs.types import FloatArray
 
 ItemKind = Literal["potential_obstacle", "route", "safety_zone", "goal"]
@@ -250,21 +250,27 @@ def _as_points(value: Any, where: str, stroke: int) -> FloatArray:
 
 
 def _check_inside(pts: FloatArray, smap: StaticMap, tol: float, where: str, stroke: int) -> None:
+    x0, y0, x1, y1 = smap.bounds
     out = (
-        (pts[:, 0] < -tol)
-        | (pts[:, 0] > smap.width + tol)
-        | (pts[:, 1] < -tol)
-        | (pts[:, 1] > smap.height + tol)
+        (pts[:, 0] < x0 - tol)
+        | (pts[:, 0] > x1 + tol)
+        | (pts[:, 1] < y0 - tol)
+        | (pts[:, 1] > y1 + tol)
     )
     if out.any():
         k = int(np.argmax(out))
         x, y = pts[k]
         raise SketchError(
             f"stroke {stroke}, point {k} (strokes[{stroke}][{k}]): point ({x:g}, {y:g}) lies "
-            f"outside map {smap.name!r} "
-            f"(0..{smap.width:g} x 0..{smap.height:g} m)",
+            f"outside map {smap.name!r} ({_extent(smap)})",
             stroke,
         )
+
+
+def _extent(smap: StaticMap) -> str:
+    """The map's rectangle for a message: "0..10 x 0..8 m"."""
+    x0, y0, x1, y1 = smap.bounds
+    return f"{x0:g}..{x1:g} x {y0:g}..{y1:g} m"
 
 
 def _click(raw: Any, k: int, smap: StaticMap, cfg: SketchConfig) -> tuple[float, float]:
@@ -278,10 +284,10 @@ def _click(raw: Any, k: int, smap: StaticMap, cfg: SketchConfig) -> tuple[float,
     if not (math.isfinite(x) and math.isfinite(y)):
         raise SketchError(f"{where}: coordinates must be finite numbers, got {raw!r}", click=k)
     tol = cfg.bounds_tolerance
-    if not (-tol <= x <= smap.width + tol and -tol <= y <= smap.height + tol):
+    x0, y0, x1, y1 = smap.bounds
+    if not (x0 - tol <= x <= x1 + tol and y0 - tol <= y <= y1 + tol):
         raise SketchError(
-            f"{where}: point ({x:g}, {y:g}) lies outside map {smap.name!r} "
-            f"(0..{smap.width:g} x 0..{smap.height:g} m)",
+            f"{where}: point ({x:g}, {y:g}) lies outside map {smap.name!r} ({_extent(smap)})",
             click=k,
         )
     return x, y
@@ -441,9 +447,10 @@ def _extension_of(st: _Stroke, loops: list[_Stroke], cfg: SketchConfig) -> _Stro
 
 
 def _name_for(poly: Polygon, smap: StaticMap, fallback: str, cfg: SketchConfig) -> str:
-    """The map object a drawn outline circles, or ``fallback``."""
+    """The map object (or region) a drawn outline circles, or ``fallback``."""
     best, best_iou = fallback, cfg.name_overlap
-    for obj in smap.objects:
+    places: list[MapObject | Region] = [*smap.objects, *smap.regions]
+    for obj in places:
         shape = obj.shape
         union = poly.union(shape).area
         iou = poly.intersection(shape).area / union if union > 0 else 0.0

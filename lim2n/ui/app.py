@@ -34,7 +34,7 @@ from lim2n.sketch.strokes import SketchError, interpret_strokes
 from lim2n.ui.config import UIConfig, Unavailable
 from lim2n.ui.episode import Episode
 from lim2n.ui.picker import Choice, choice, choices, make_env
-from lim2n.ui.picture import map_info, map_picture
+from lim2n.ui.picture import load_map, map_info, map_picture
 from lim2n.ui.runs import Runs
 from lim2n.ui.told import Told, tell
 
@@ -152,6 +152,8 @@ def create_app(
     """The UI app. ``parse`` and ``transcribe`` default to ``lim2n.llm`` (imported when first
     used); tests pass their own."""
     cfg = config or UIConfig()
+    # A map that cannot be read fails here, naming the file and the field, not on a click.
+    free_map = load_map(cfg.map)
     policy = PolicyRef(cfg.policy)
     parse_fn: ParseFn = parse or _default_parse
     transcribe_fn: TranscribeFn = transcribe or _default_transcribe
@@ -212,6 +214,7 @@ def create_app(
         return {
             "policy": policy.label,
             "map": cfg.map,
+            "map_name": free_map.name,
             "scenarios": [{"id": c.id, "label": c.label} for c in choices(cfg.map)],
             "limits": {
                 "strokes": MAX_STROKES,
@@ -233,14 +236,12 @@ def create_app(
 
     @app.post("/api/sketch", response_model=None)
     def sketch(body: SketchBody) -> dict[str, Any] | JSONResponse:
-        from lim2n.envs.static_map import StaticMap
-
         c = _pick(body.scenario)
         try:
             result = interpret_strokes(
                 [list(map(list, s)) for s in body.strokes],
                 [list(p) for p in body.clicks],
-                StaticMap.load(c.map),
+                load_map(c.map),
                 cfg.sketch,
             )
         except SketchError as exc:

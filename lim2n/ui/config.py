@@ -16,7 +16,9 @@ class UIConfig:
     """The browser UI server: what it serves, who drives, and the request limits."""
 
     map: str = "apartment"
-    """Map of free runs (built-in name or YAML path); scenarios bring their own."""
+    """Map of free runs: a built-in name, a map YAML or a Nav2 map YAML (the robot's own
+    map); the built-in scenarios bring their own. Another map than the apartment opens
+    first."""
     policy: str = "planner"
     """Who drives (:mod:`lim2n.policies.registry`): ``planner`` (A* with constraint info),
     ``gap``, ``random``, or an SB3 SAC ``.zip``."""

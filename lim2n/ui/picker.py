@@ -15,6 +15,8 @@ from lim2n.policies.registry import PolicyRef
 
 FREE = "free"
 """The scenario choice without a benchmark test: the bare map, a seeded random start."""
+DEFAULT_MAP = "apartment"
+"""The map of the built-in scenarios, and of a free run unless the UI is given another."""
 
 
 @dataclass(frozen=True)
@@ -30,7 +32,7 @@ class Choice:
     start: tuple[float, float, float] | None = None
     pedestrians: tuple[tuple[float, float, str], ...] = ()
     obstacles: tuple[tuple[tuple[float, float], ...], ...] = ()
-    map: str = "apartment"
+    map: str = DEFAULT_MAP
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -44,9 +46,12 @@ class Choice:
 
 
 @lru_cache(maxsize=4)
-def choices(free_map: str = "apartment") -> tuple[Choice, ...]:
+def choices(free_map: str = DEFAULT_MAP) -> tuple[Choice, ...]:
     """The picker: every test of every built-in scenario (Static first), then a free run on
-    ``free_map``."""
+    ``free_map`` (a built-in name, a map YAML or a Nav2 map YAML). A free run on a map other
+    than the apartment the scenarios are set in comes first: the page opens on the map the
+    UI was started with."""
+    free = Choice(FREE, f"free run on {StaticMap.load(free_map).name}", map=free_map)
     out = []
     for name in sorted(builtin_scenarios(), key=lambda n: (n != "static", n)):
         sc = Scenario.load(name)
@@ -69,15 +74,16 @@ def choices(free_map: str = "apartment") -> tuple[Choice, ...]:
                     map=sc.map,
                 )
             )
-    out.append(Choice(FREE, f"free run on {StaticMap.load(free_map).name}", map=free_map))
-    return tuple(out)
+    if free_map != DEFAULT_MAP:
+        return (free, *out)
+    return (*out, free)
 
 
 def _ped_label(p: dict[str, Any]) -> str:
     return str(p.get("name") or p.get("id", ""))
 
 
-def choice(choice_id: str, free_map: str = "apartment") -> Choice:
+def choice(choice_id: str, free_map: str = DEFAULT_MAP) -> Choice:
     """The picker entry ``choice_id``; PlanError for an unknown one."""
     for c in choices(free_map):
         if c.id == choice_id:

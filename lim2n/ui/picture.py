@@ -1,51 +1,86 @@
-"""The UI's map: a picture of the map as the robot sees it, and its labelled contents."""
+"""The UI's map: a picture of the map as the robot knows it, and its labelled contents.
+
+Whatever map the UI was started with is drawn from the map itself (:class:`StaticMap`), in
+the map frame: a Nav2 map's occupancy grid (free, occupied, unknown) with its origin, the
+walls and laser-visible objects of a lim2n map, and a benchmark test's clutter. Picture
+pixel ``(0, 0)`` is the map's top-left corner ``(x_min, y_max)``; :func:`map_info` tells the
+page the bounds, so it turns metres into pixels the same way.
+"""
 
 from __future__ import annotations
 
 import math
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
 import cv2
 import numpy as np
 
-from lim2n.envs.world import World, WorldConfig
+from lim2n.envs.occupancy import OCCUPIED
+from lim2n.envs.static_map import StaticMap
 from lim2n.ui.picker import Choice
 
+FREE_SHADE, SOLID_SHADE, UNKNOWN_SHADE = 250, 70, 196
+"""Grey levels of free space, obstacles and never-seen cells in the picture."""
 
-@lru_cache(maxsize=32)
-def _world(map_name: str, obstacles: tuple[tuple[tuple[float, float], ...], ...]) -> World:
-    world = World(WorldConfig(map=map_name))
-    world.reset(
-        np.random.default_rng(0),
-        randomize=False,
-        extra=[np.asarray(o, dtype=np.float64) for o in obstacles],
-    )
-    return world
+
+def load_map(name_or_path: str) -> StaticMap:
+    """The map of a picker entry (cached; an edited map file is read again)."""
+    path = Path(name_or_path)
+    stamp = path.stat().st_mtime_ns if path.is_file() else 0
+    return _load(name_or_path, stamp)
+
+
+@lru_cache(maxsize=16)
+def _load(name_or_path: str, stamp: int) -> StaticMap:
+    return StaticMap.load(name_or_path)
+
+
+def _grey(smap: StaticMap, w: int, h: int) -> np.ndarray:
+    """The map's static occupancy at picture size: the grid's cells, or free space."""
+    grid = smap.grid
+    if grid is None:
+        return np.full((h, w), FREE_SHADE, dtype=np.uint8)
+    cells = grid.cells.astype(np.float64)
+    shade = FREE_SHADE - np.clip(cells, 0, OCCUPIED) / OCCUPIED * (FREE_SHADE - SOLID_SHADE)
+    shade[cells < 0] = UNKNOWN_SHADE
+    # The grid spans the map's rectangle (an occupancy map's bounds are its grid's).
+    return np.asarray(cv2.resize(shade.astype(np.uint8), (w, h), interpolation=cv2.INTER_NEAREST))
 
 
 def map_picture(c: Choice, pixels_per_metre: int) -> bytes:
-    """PNG of the map as the robot sees it: the world's occupancy raster (with the test's
-    clutter), scaled up without smoothing, and a light one-metre grid."""
-    world = _world(c.map, c.obstacles)
-    occ = world.occupancy
-    gray = np.where(occ > 0, 70, 250).astype(np.uint8)
-    scale = pixels_per_metre * world.config.resolution
-    w = round(world.map.width * pixels_per_metre)
-    h = round(world.map.height * pixels_per_metre)
-    img = cv2.resize(
-        gray, (w, h), interpolation=cv2.INTER_NEAREST if scale >= 1 else cv2.INTER_AREA
-    )
+    """PNG of the map as the robot knows it (with the test's clutter), one pixel per
+    ``1 / pixels_per_metre`` m, and a light one-metre grid over the free space."""
+    smap = load_map(c.map)
+    x0, y0, x1, y1 = smap.bounds
+    ppm = float(pixels_per_metre)
+    w, h = round(smap.width * ppm), round(smap.height * ppm)
+    img = _grey(smap, w, h)
+    shift = 4  # sub-pixel precision for OpenCV's integer drawing
+    scale = float(1 << shift)
+
+    def px(points: Any) -> np.ndarray:
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        out = np.stack([(p[:, 0] - x0) * ppm, (y1 - p[:, 1]) * ppm], axis=1)
+        return np.round(out * scale).astype(np.int32)
+
+    solid = [*smap.obstacle_polygons(), *(np.asarray(o, dtype=np.float64) for o in c.obstacles)]
+    if solid:
+        cv2.fillPoly(img, [px(p) for p in solid], SOLID_SHADE, cv2.LINE_AA, shift)
+    thick = max(2, round(0.05 * ppm))
+    for wall in smap.walls:
+        cv2.polylines(img, [px(wall)], False, SOLID_SHADE, thick, cv2.LINE_AA, shift)
     rgb = cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
     grid = (232, 232, 232)
-    for x in range(1, math.ceil(world.map.width)):
-        col = round(x * pixels_per_metre)
-        rgb[:, col][img[:, col] > 128] = grid
-    for y in range(1, math.ceil(world.map.height)):
-        row = h - round(y * pixels_per_metre)
-        rgb[row][img[row] > 128] = grid
-    # The enclosing walls lie on the raster's outer edge; draw them so the room is closed.
-    cv2.rectangle(rgb, (0, 0), (w - 1, h - 1), (70, 70, 70), 2)
+    for x in range(math.floor(x0) + 1, math.ceil(x1)):
+        col = min(round((x - x0) * ppm), w - 1)
+        rgb[:, col][img[:, col] > 200] = grid
+    for y in range(math.floor(y0) + 1, math.ceil(y1)):
+        row = min(round((y1 - y) * ppm), h - 1)
+        rgb[row][img[row] > 200] = grid
+    # The enclosing walls lie on the picture's edge; draw them so the map is closed.
+    cv2.rectangle(rgb, (0, 0), (w - 1, h - 1), (SOLID_SHADE,) * 3, 2)
     ok, png = cv2.imencode(".png", rgb)
     if not ok:
         raise RuntimeError("could not encode the map picture")
@@ -53,12 +88,16 @@ def map_picture(c: Choice, pixels_per_metre: int) -> bytes:
 
 
 def map_info(c: Choice, pixels_per_metre: int) -> dict[str, Any]:
-    """The semantic map for the page: size, labelled objects, walls, people, start pose."""
-    smap = _world(c.map, c.obstacles).map
+    """The semantic map for the page: its rectangle (bounds and origin in the map frame),
+    labelled objects and regions, walls, people, and the test's start and clutter."""
+    smap = load_map(c.map)
     return {
         "name": smap.name,
         "width": smap.width,
         "height": smap.height,
+        "origin": list(smap.origin),
+        "bounds": list(smap.bounds),
+        "occupancy": smap.grid is not None,
         "pixels_per_metre": pixels_per_metre,
         "objects": [
             {
@@ -67,6 +106,10 @@ def map_info(c: Choice, pixels_per_metre: int) -> dict[str, Any]:
                 "laser_visible": o.laser_visible,
             }
             for o in smap.objects
+        ],
+        "regions": [
+            {"name": r.name, "polygon": r.polygon.round(3).tolist(), "aliases": list(r.aliases)}
+            for r in smap.regions
         ],
         "clutter": [list(map(list, o)) for o in c.obstacles],
         "people": [{"name": p.name, "id": p.id} for p in smap.people],

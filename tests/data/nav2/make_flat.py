@@ -41,7 +41,8 @@ def main() -> None:
     here = Path(__file__).parent
     Image.fromarray(img).save(here / "flat.pgm")
     Image.fromarray(255 - img).save(here / "flat_negate.pgm")
-    meta = "resolution: 0.05\norigin: [-1.0, -0.5, 0.0]\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    meta = "resolution: 0.05\norigin: [-1.0, -0.5, 0.0]\n"
+    meta += "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
     (here / "flat.yaml").write_text(f"image: flat.pgm\nmode: trinary\n{meta}negate: 0\n")
     (here / "flat_negate.yaml").write_text(f"image: flat_negate.pgm\n{meta}negate: 1\n")
 
