@@ -105,23 +105,28 @@ def test_gym_make_resets_on_the_flat(flat: str) -> None:
     env.close()
 
 
+def count_draws(env: NavEnv, monkeypatch: pytest.MonkeyPatch) -> list[None]:
+    """A list that grows by one each time ``env`` draws a layout (``World.reset``)."""
+    draws: list[None] = []
+    reset = env.world.reset
+
+    def counted(*args: Any, **kwargs: Any) -> Any:
+        draws.append(None)
+        return reset(*args, **kwargs)
+
+    monkeypatch.setattr(env.world, "reset", counted)
+    return draws
+
+
 def test_impossible_config_raises_after_bounded_draws(
     flat: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # The flat's diagonal is 7.2 m: no goal is ever 10 m from the start.
     env = NavEnv(crowded(flat, start_goal_min_distance=10.0))
-    draws = 0
-    reset = env.world.reset
-
-    def counted(*args: Any, **kwargs: Any) -> Any:
-        nonlocal draws
-        draws += 1
-        return reset(*args, **kwargs)
-
-    monkeypatch.setattr(env.world, "reset", counted)
+    draws = count_draws(env, monkeypatch)
     with pytest.raises(ResetError) as caught:
         env.reset(seed=400052)
-    assert draws == env.reset_attempts == 20
+    assert len(draws) == env.reset_attempts == 20
     message = str(caught.value)
     for part in ("'two_room_flat'", "seed 400052", "the goal", "world.start_goal_min_distance"):
         assert part in message
@@ -151,16 +156,8 @@ def test_a_pinned_start_that_is_not_free_fails_at_once(
     flat: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     env = NavEnv(crowded(flat))
-    draws = 0
-    reset = env.world.reset
-
-    def counted(*args: Any, **kwargs: Any) -> Any:
-        nonlocal draws
-        draws += 1
-        return reset(*args, **kwargs)
-
-    monkeypatch.setattr(env.world, "reset", counted)
+    draws = count_draws(env, monkeypatch)
     # On the middle wall.
     with pytest.raises(ValueError, match=r"reset option start=.*is not free space"):
         env.reset(seed=0, options={"start": [3.0, 0.8, 0.0]})
-    assert draws == 1
+    assert len(draws) == 1
