@@ -6,6 +6,8 @@ no numba): ``gym.make("lim2n/Nav-v0")`` loads the env modules when it is called.
 
 from gymnasium.envs.registration import register, registry
 
+from lim2n.errors import InputError, OptionError
+
 __version__ = "0.1.0"
 
 if "lim2n/Nav-v0" not in registry:
@@ -13,4 +15,4 @@ if "lim2n/Nav-v0" not in registry:
 if "lim2n/Benchmark-v0" not in registry:
     register(id="lim2n/Benchmark-v0", entry_point="lim2n.envs.scenarios:BenchmarkEnv")
 
-__all__ = ["__version__"]
+__all__ = ["InputError", "OptionError", "__version__"]

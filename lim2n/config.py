@@ -1,8 +1,11 @@
-"""Strict loading of typed dataclass configs from dicts and YAML files."""
+"""Strict loading of typed dataclass configs from dicts and YAML files: types, finite
+ranges with units, and one guarded reader for every YAML and JSON file the package opens."""
 
 from __future__ import annotations
 
 import dataclasses
+import json
+import math
 import types
 import typing
 from collections.abc import Iterable, Mapping
@@ -11,11 +14,95 @@ from typing import Any, TypeVar
 
 import yaml
 
+from lim2n.errors import InputError
+
 T = TypeVar("T")
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """A config file or dict does not match the dataclass it is loaded into."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Range:
+    """The values a numeric config field may take, and its unit, for messages."""
+
+    ge: float | None = None
+    gt: float | None = None
+    le: float | None = None
+    lt: float | None = None
+    unit: str = ""
+    finite: bool = True
+    """False lets ``inf`` through (a limit that may be switched off); NaN never passes."""
+
+    def describe(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        parts = []
+        for op, bound in ((">=", self.ge), (">", self.gt), ("<=", self.le), ("<", self.lt)):
+            if bound is not None:
+                parts.append(f"{op} {bound:g}{unit}")
+        return " and ".join(parts) if parts else "a finite number"
+
+    def problem(self, value: float) -> str | None:
+        """Why ``value`` is out of this range, or None."""
+        if math.isnan(value) or (self.finite and math.isinf(value)):
+            return f"{value!r} is not a finite number; it must be {self.describe()}"
+        ok = (
+            (self.ge is None or value >= self.ge)
+            and (self.gt is None or value > self.gt)
+            and (self.le is None or value <= self.le)
+            and (self.lt is None or value < self.lt)
+        )
+        return None if ok else f"{value!r} is out of range; it must be {self.describe()}"
+
+
+def num(
+    default: Any,
+    *,
+    ge: float | None = None,
+    gt: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    unit: str = "",
+    finite: bool = True,
+) -> Any:
+    """A numeric dataclass field (or a tuple of numbers: each is checked) with its range and
+    unit, checked by :func:`from_dict` and :func:`validate`::
+
+        dt: float = num(0.1, gt=0, le=1.0, unit="s")
+    """
+    rng = Range(ge=ge, gt=gt, le=le, lt=lt, unit=unit, finite=finite)
+    if isinstance(default, list | dict):
+        raise TypeError("num() takes a number or a tuple of numbers")
+    return dataclasses.field(default=default, metadata={"range": rng})
+
+
+def _numbers(value: Any) -> list[float]:
+    if isinstance(value, bool):
+        return []
+    if isinstance(value, int | float):
+        return [float(value)]
+    if isinstance(value, tuple | list):
+        return [x for v in value for x in _numbers(v)]
+    return []
+
+
+def validate(obj: Any, where: str = "", recursive: bool = True) -> None:
+    """Check every field of dataclass ``obj`` against its :func:`num` range (and every float
+    for being finite), raising :class:`ConfigError` with the dotted key; nested dataclasses
+    too when ``recursive``."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        path = f"{where}.{f.name}" if where else f.name
+        rng = f.metadata.get("range")
+        for x in _numbers(value):
+            problem = rng.problem(x) if rng is not None else None
+            if problem is None and rng is None and not math.isfinite(x):
+                problem = f"{x!r} is not a finite number"
+            if problem is not None:
+                raise ConfigError(f"{path}: {problem}")
+        if recursive and dataclasses.is_dataclass(value) and not isinstance(value, type):
+            validate(value, path, recursive=True)
 
 
 def _type_name(tp: Any) -> str:
@@ -81,7 +168,11 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
         # YAML writes 1 for 1.0; bool is an int subclass and never a number here.
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ConfigError(f"{where}: expected a number, got {value!r}")
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:
+            digits = len(str(abs(value)))
+            raise ConfigError(f"{where}: a {digits}-digit integer is too large") from None
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{where}: expected an integer, got {value!r}")
@@ -134,11 +225,14 @@ def from_dict(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
         path = f"{where}.{name}" if where else name
         kwargs[name] = _convert(value, hints[name], path)
     try:
-        return cls(**kwargs)
+        obj = cls(**kwargs)
     except (TypeError, ValueError) as exc:
         if isinstance(exc, ConfigError):
             raise
         raise ConfigError(f"{where or cls.__name__}: {exc}") from exc
+    # Nested sections were checked when they were built, with their own dotted keys.
+    validate(obj, where, recursive=False)
+    return obj
 
 
 def to_dict(obj: Any) -> Any:
@@ -207,16 +301,115 @@ def deep_update(base: Mapping[str, Any], changes: Mapping[str, Any]) -> dict[str
     return out
 
 
-def load_yaml(path: str | Path) -> Any:
-    """Read a YAML file, with errors that name the file."""
+MAX_FILE_BYTES = 16 * 1024 * 1024
+"""The largest YAML or JSON file :func:`load_yaml` and :func:`load_json` read."""
+MAX_ALIASES = 100
+"""YAML aliases (``*name``) a file may use: enough for any config, too few for a bomb."""
+MAX_DEPTH = 64
+"""How deeply a YAML or JSON file may nest mappings and lists."""
+
+
+def read_text(path: str | Path, what: str = "file", max_bytes: int = MAX_FILE_BYTES) -> str:
+    """The text of ``path``, refused with a :class:`ConfigError` naming the file when it is
+    missing, not a regular file, over ``max_bytes`` or not UTF-8."""
     p = Path(path)
+    if not p.exists():
+        raise ConfigError(f"{p}: no such {what}")
     if not p.is_file():
-        raise ConfigError(f"{p}: no such file")
+        raise ConfigError(f"{p}: not a regular file; give the path of a {what}")
     try:
-        with p.open(encoding="utf-8") as fh:
-            return yaml.safe_load(fh)
+        size = p.stat().st_size
+        if size > max_bytes:
+            raise ConfigError(
+                f"{p}: {size:,} bytes is larger than the {max_bytes:,} bytes a {what} may have"
+            )
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read the {what}: {exc.strerror or exc}") from exc
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{p}: not UTF-8 text (byte {exc.start}); a {what} is a UTF-8 text file"
+        ) from None
+
+
+class _GuardedLoader(yaml.SafeLoader):
+    """A safe YAML loader that refuses alias bombs and deep nesting while composing, before
+    anything is built."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._aliases = 0
+        self._depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            self._aliases += 1
+            if self._aliases > MAX_ALIASES:
+                raise yaml.YAMLError(f"more than {MAX_ALIASES} aliases (*name)")
+        self._depth += 1
+        if self._depth > MAX_DEPTH:
+            raise yaml.YAMLError(f"nested more than {MAX_DEPTH} levels deep")
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def parse_yaml(text: str, where: str) -> Any:
+    """YAML ``text`` as data, through the guarded loader; errors name ``where``."""
+    loader = _GuardedLoader(text)
+    try:
+        return loader.get_single_data()
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{p}: not valid YAML: {exc}") from exc
+        raise ConfigError(f"{where}: not valid YAML: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{where}: nested too deeply to read") from None
+    finally:
+        loader.dispose()
+
+
+def _depth_of(data: Any, limit: int) -> int:
+    """How deeply ``data`` nests, counting no further than ``limit + 1`` (iteratively, so a
+    deep document cannot exhaust the stack)."""
+    deepest = 0
+    stack = [(data, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, dict | list):
+            deepest = max(deepest, depth)
+            if deepest > limit:
+                return deepest
+            stack.extend(
+                (v, depth + 1) for v in (node.values() if isinstance(node, dict) else node)
+            )
+    return deepest
+
+
+def parse_json(text: str, where: str) -> Any:
+    """JSON ``text`` as data, refused when invalid or nested over :data:`MAX_DEPTH`; errors
+    name ``where``."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{where}: not valid JSON: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{where}: nested too deeply to read") from None
+    if _depth_of(data, MAX_DEPTH) > MAX_DEPTH:
+        raise ConfigError(f"{where}: nested more than {MAX_DEPTH} levels deep")
+    return data
+
+
+def load_yaml(path: str | Path, what: str = "YAML file") -> Any:
+    """Read a YAML file through :func:`read_text` and the guarded loader (byte cap, UTF-8,
+    alias and depth limits), with errors that name the file."""
+    return parse_yaml(read_text(path, what), str(path))
+
+
+def load_json(path: str | Path, what: str = "JSON file") -> Any:
+    """Read a JSON file with the same guards as :func:`load_yaml`."""
+    return parse_json(read_text(path, what), str(path))
 
 
 def load_config(cls: type[T], path: str | Path) -> T:

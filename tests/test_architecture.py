@@ -16,20 +16,21 @@ ROOT = Path(__file__).resolve().parents[1] / "lim2n"
 
 # Rank of each part: a module may import its own part and any part of a lower rank.
 LAYERS = {
-    "lim2n": 0,
-    "lim2n.config": 0,
-    "lim2n.envs": 1,
-    "lim2n.metrics": 2,
-    "lim2n.llm": 2,
-    "lim2n.sketch": 2,
-    "lim2n.plan": 3,
-    "lim2n.policies": 3,
-    "lim2n.bench": 4,
-    "lim2n.ui": 4,
-    "lim2n.hw": 4,
-    "lim2n.demo": 4,
-    "lim2n.cli": 5,
-    "lim2n.__main__": 6,
+    "lim2n": 1,
+    "lim2n.config": 1,
+    "lim2n.errors": 0,
+    "lim2n.envs": 2,
+    "lim2n.metrics": 3,
+    "lim2n.llm": 3,
+    "lim2n.sketch": 3,
+    "lim2n.plan": 4,
+    "lim2n.policies": 4,
+    "lim2n.bench": 5,
+    "lim2n.ui": 5,
+    "lim2n.hw": 5,
+    "lim2n.demo": 5,
+    "lim2n.cli": 6,
+    "lim2n.__main__": 7,
 }
 
 
