@@ -12,11 +12,61 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NoReturn
+
+PROG = "evaluate.py"
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
+class _Refused(Exception):
+    """A bad argument, worded for the one-line error."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose errors are one line (no usage block) and reach :func:`main`."""
+
+    def error(self, message: str) -> NoReturn:
+        raise _Refused(message)
+
+
+def _int_from(low: int, high: int) -> Callable[[str], int]:
+    """An argparse type: an integer from ``low`` to ``high``."""
+
+    def parse(text: str) -> int:
+        digits = text.strip().lstrip("+-")
+        try:
+            if len(digits) > 18 and digits.isdigit():
+                raise ValueError("too many digits")
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not an integer from {low} to {high}"
+            ) from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{value} is out of range; it must be {low} to {high}")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def _refuse(exc: BaseException) -> int:
+    message = " ".join(str(exc).split())  # one line, whatever the error's own layout
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    return 2
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the benchmark or evaluate one policy; 2 with a one-line error on bad arguments."""
+    try:
+        return _main(argv)
+    except _Refused as exc:
+        return _refuse(exc)
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    parser = _Parser(prog=PROG, description=__doc__)
     parser.add_argument("--out", default="out/benchmark", help="output folder")
     parser.add_argument(
         "--config", default=None, help="eval config (default configs/eval/default.yaml)"
@@ -25,11 +75,11 @@ def main() -> int:
     parser.add_argument("--method", nargs="+", help="methods to run")
     parser.add_argument("--scenario", nargs="+", help="scenarios to run")
     parser.add_argument("--tests", nargs="+", help="test ids (1..6, follow, guide)")
-    parser.add_argument("--episodes", type=int, help="episodes per test")
-    parser.add_argument("--seed", type=int, help="first seed")
+    parser.add_argument("--episodes", type=_int_from(1, 1_000_000), help="episodes per test")
+    parser.add_argument("--seed", type=_int_from(0, 2**31 - 1), help="first seed")
     parser.add_argument("--model", help="SAC model .zip for lim2n and rl_without_ci")
     parser.add_argument("--told", choices=["parsed", "expected"], help="what the robot is told")
-    parser.add_argument("--workers", type=int, help="parallel processes")
+    parser.add_argument("--workers", type=_int_from(1, 256), help="parallel processes")
     parser.add_argument("--no-progress", action="store_true")
     parser.add_argument("--policy", help="instead: evaluate one policy on random Nav-v0 episodes")
     parser.add_argument(
@@ -45,18 +95,15 @@ def main() -> int:
         "With --policy: of the model's run config (or the defaults); else: of the benchmark's "
         "env, for every method",
     )
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     if args.map and not args.policy:
-        print(
-            "evaluate.py: error: --map goes with --policy (random episodes on that map); the "
-            "benchmark's scenarios bring their own maps",
-            file=sys.stderr,
+        raise _Refused(
+            "--map goes with --policy (random episodes on that map); the benchmark's "
+            "scenarios bring their own maps"
         )
-        return 2
     if args.policy:
         from lim2n.bench import evaluate, policy_env_config
         from lim2n.cli import map_reference
-        from lim2n.config import ConfigError
         from lim2n.envs import ResetError
 
         try:
@@ -67,13 +114,11 @@ def main() -> int:
             result = evaluate(
                 args.policy, env_cfg, args.episodes or 20, 1000 if args.seed is None else args.seed
             )
-        except (ConfigError, ValueError, ImportError, ResetError) as exc:
-            print(f"evaluate.py: error: {exc}", file=sys.stderr)
-            return 2
+        except (ValueError, OSError, ImportError, ResetError) as exc:
+            return _refuse(exc)
         print(json.dumps({k: v for k, v in result.items() if k != "runs"}, indent=2))
         return 0
     from lim2n.bench import EvalConfig, run_benchmark, write_report
-    from lim2n.config import ConfigError
 
     root = Path(__file__).parent
     path = args.config or root / "configs" / "eval" / (
@@ -100,9 +145,8 @@ def main() -> int:
             },
         )
         results = run_benchmark(cfg, progress=not args.no_progress)
-    except (ConfigError, ValueError, ImportError) as exc:
-        print(f"evaluate.py: error: {exc}", file=sys.stderr)
-        return 2
+    except (ValueError, OSError, ImportError) as exc:
+        return _refuse(exc)
     out = Path(args.out)
     summary = write_report(cfg, results, out)
     for scenario, methods in summary.items():

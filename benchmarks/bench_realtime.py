@@ -37,7 +37,8 @@ def main() -> None:
         action, _ = model.predict(obs, deterministic=True)
         return np.asarray(action)
 
-    adapter = NavEnvAdapter(env.config)
+    # The path subgoal descends a distance field on the robot's map: the env's own.
+    adapter = NavEnvAdapter(env.config, map=env.config.world.map)
     ctl = BridgeController(adapter, act)
     box = [[2.0, -0.5], [2.5, -0.5], [2.5, 0.5], [2.0, 0.5]]
     plan = {

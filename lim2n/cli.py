@@ -97,6 +97,13 @@ def _add_sketch_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
         help="who drives: planner (A* with constraint info), gap, random, or an SB3 SAC .zip",
     )
     ui.add_argument("--backend", default="rules", help="lim2n.llm parser backend (default: rules)")
+    ui.add_argument(
+        "--allow-host",
+        action="append",
+        default=[],
+        metavar="NAME[:PORT]",
+        help="another name the page may be opened by (Host/Origin check; repeatable)",
+    )
     ui.set_defaults(func=_ui)
 
 

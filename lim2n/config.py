@@ -40,12 +40,12 @@ class Range:
         parts = []
         for op, bound in ((">=", self.ge), (">", self.gt), ("<=", self.le), ("<", self.lt)):
             if bound is not None:
-                parts.append(f"{op} {bound:g}{unit}")
+                parts.append(f"{op} {_show(bound)}{unit}")
         return " and ".join(parts) if parts else "a finite number"
 
-    def problem(self, value: float) -> str | None:
+    def problem(self, value: float | int) -> str | None:
         """Why ``value`` is out of this range, or None."""
-        if math.isnan(value) or (self.finite and math.isinf(value)):
+        if isinstance(value, float) and (math.isnan(value) or (self.finite and math.isinf(value))):
             return f"{value!r} is not a finite number; it must be {self.describe()}"
         ok = (
             (self.ge is None or value >= self.ge)
@@ -53,7 +53,19 @@ class Range:
             and (self.le is None or value <= self.le)
             and (self.lt is None or value < self.lt)
         )
-        return None if ok else f"{value!r} is out of range; it must be {self.describe()}"
+        return None if ok else f"{_show(value)} is out of range; it must be {self.describe()}"
+
+
+def _show(x: float | int) -> str:
+    """A number for a message: integers as integers (a huge one by its digits), floats short."""
+    if isinstance(x, int):
+        if x.bit_length() <= 64:
+            return str(x)
+        # str() of an int over 4,300 digits raises; the bit length tells the size.
+        return f"an integer of about {int(x.bit_length() * 0.30103) + 1} digits"
+    if x.is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    return f"{x:g}"
 
 
 def num(
@@ -77,11 +89,13 @@ def num(
     return dataclasses.field(default=default, metadata={"range": rng})
 
 
-def _numbers(value: Any) -> list[float]:
+def _numbers(value: Any) -> list[float | int]:
+    # Integers stay integers: comparing a huge int with a float bound is exact in Python,
+    # while float() of it would overflow.
     if isinstance(value, bool):
         return []
     if isinstance(value, int | float):
-        return [float(value)]
+        return [value]
     if isinstance(value, tuple | list):
         return [x for v in value for x in _numbers(v)]
     return []
@@ -97,7 +111,7 @@ def validate(obj: Any, where: str = "", recursive: bool = True) -> None:
         rng = f.metadata.get("range")
         for x in _numbers(value):
             problem = rng.problem(x) if rng is not None else None
-            if problem is None and rng is None and not math.isfinite(x):
+            if problem is None and rng is None and isinstance(x, float) and not math.isfinite(x):
                 problem = f"{x!r} is not a finite number"
             if problem is not None:
                 raise ConfigError(f"{path}: {problem}")
@@ -171,8 +185,7 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
         try:
             return float(value)
         except OverflowError:
-            digits = len(str(abs(value)))
-            raise ConfigError(f"{where}: a {digits}-digit integer is too large") from None
+            raise ConfigError(f"{where}: {_show(value)} is too large for a number") from None
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{where}: expected an integer, got {value!r}")
@@ -313,7 +326,11 @@ def read_text(path: str | Path, what: str = "file", max_bytes: int = MAX_FILE_BY
     """The text of ``path``, refused with a :class:`ConfigError` naming the file when it is
     missing, not a regular file, over ``max_bytes`` or not UTF-8."""
     p = Path(path)
-    if not p.exists():
+    try:
+        exists = p.exists()
+    except (OSError, ValueError):  # a name too long for the system, or with a NUL byte
+        exists = False
+    if not exists:
         raise ConfigError(f"{p}: no such {what}")
     if not p.is_file():
         raise ConfigError(f"{p}: not a regular file; give the path of a {what}")
@@ -359,7 +376,11 @@ class _GuardedLoader(yaml.SafeLoader):
 
 def parse_yaml(text: str, where: str) -> Any:
     """YAML ``text`` as data, through the guarded loader; errors name ``where``."""
-    loader = _GuardedLoader(text)
+    try:
+        # Building the loader reads the stream's start, which may already be bad text.
+        loader = _GuardedLoader(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{where}: not valid YAML: {exc}") from None
     try:
         return loader.get_single_data()
     except yaml.YAMLError as exc:

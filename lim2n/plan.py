@@ -29,13 +29,12 @@ Example:
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
-from lim2n.config import check_keys
+from lim2n.config import ConfigError, check_keys, parse_json
 from lim2n.envs.constraints import (
     PLAN_KEYS,
     TASKS,
@@ -47,6 +46,7 @@ from lim2n.envs.constraints import (
     constraints_from,
     mission_fields,
 )
+from lim2n.errors import InputError
 
 if TYPE_CHECKING:
     from lim2n.envs.static_map import StaticMap
@@ -67,7 +67,7 @@ ROUTE_END = "end of the traced route"
 NO_GOAL = "no goal: click on the map (Goal tool), trace a route, or name a place in the instruction"
 
 
-class PlanError(ValueError):
+class PlanError(InputError):
     """The instruction and the sketch do not make a runnable plan; the message says why."""
 
 
@@ -164,9 +164,9 @@ class Plan:
             return data
         if isinstance(data, str):
             try:
-                data = json.loads(data)
-            except json.JSONDecodeError as exc:
-                raise PlanError(f"{where} is not valid JSON ({exc}): {data[:80]!r}") from exc
+                data = parse_json(data, where)
+            except ConfigError as exc:
+                raise PlanError(f"{exc}: {data[:80]!r}") from None
         if not isinstance(data, dict):
             raise PlanError(
                 f"{where}: expected a JSON object in the lim2n parse shape, got "
@@ -260,6 +260,8 @@ def parse_text(
 ) -> Plan | None:
     """The text's plan (None for an empty text): ``parse`` (default: the language layer with
     ``backend``) on ``map``, checked as :meth:`Plan.from_json` checks it."""
+    if not isinstance(text, str):
+        raise PlanError(f"the instruction must be text, got {type(text).__name__}")
     if not text.strip():
         return None
     raw = (parse or _parse_instruction)(text.strip(), map, backend)
@@ -274,10 +276,14 @@ def read_sketch(
 ) -> SketchResult | None:
     """The sketch layer's reading of strokes and clicks in map metres (None for no sketch);
     a SketchError names the stroke or click it cannot read."""
+    from lim2n.sketch.strokes import SketchError, interpret_strokes
+
+    for what, given in (("strokes", strokes), ("clicks", clicks)):
+        if not isinstance(given, list | tuple):
+            raise SketchError(f"sketch: {what!r} must be a list, got {type(given).__name__}")
     if not strokes and not clicks:
         return None
     from lim2n.envs.static_map import StaticMap
-    from lim2n.sketch.strokes import interpret_strokes
 
     smap = map if isinstance(map, StaticMap) else StaticMap.load(map)
     return interpret_strokes(list(strokes), list(clicks), smap, config)

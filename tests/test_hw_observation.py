@@ -9,6 +9,7 @@ import pytest
 
 from lim2n.envs import NavEnv
 from lim2n.envs.lidar import LidarConfig
+from lim2n.errors import InputError
 from lim2n.hw.observation import (
     BridgeError,
     LaserScanData,
@@ -76,20 +77,49 @@ def test_coarser_scan_fills_empty_sectors_from_the_nearest_beam() -> None:
     assert np.all(np.isfinite(out))
 
 
-def test_invalid_returns_are_no_returns() -> None:
+def test_beams_read_as_rep_117() -> None:
     n = 360
     r = np.full(n, 4.0)
-    r[[10, 11, 12, 13]] = [np.nan, np.inf, 0.0, 0.05]  # 0.05 < range_min 0.1: invalid
-    r[20] = 40.0  # beyond range_max 30
-    r[30] = -np.inf
+    r[[10, 11, 12, 13]] = [np.nan, np.inf, 0.0, 0.05]  # 0.05 < range_min 0.1: too close
+    r[20] = 40.0  # beyond range_max 30: invalid, like NaN
+    r[30] = -np.inf  # too close to measure
+    r[50:53] = [2.0, np.nan, 5.0]  # an invalid beam takes the nearer neighbour
     res = ScanResampler(POLICY)
     out = res(scan_of(r, -math.pi, 2 * math.pi / n, range_min=0.1, range_max=30.0))
-    assert np.all(out[[10, 11, 12, 13, 20, 30]] == 12.0)
-    assert np.all(np.isfinite(out)) and res.valid_fraction == pytest.approx(354 / 360)
+    assert out[11] == 12.0  # +inf: nothing within range_max, free
+    assert np.all(out[[12, 13, 30]] == POLICY.range_min)  # an obstacle at range_min, clipped
+    assert out[10] == 4.0 and out[20] == 4.0 and out[51] == 2.0  # never free space
+    assert np.all(np.isfinite(out))
+    assert res.invalid_fraction == pytest.approx(3 / 360)
+    assert res.valid_fraction == pytest.approx(356 / 360)  # all but the 3 invalid and +inf
     # Valid but nearer than the policy lidar's range_min: clipped to it, as the simulator does.
     r[40] = 0.11
     out = res(scan_of(r, -math.pi, 2 * math.pi / n, range_min=0.1, range_max=30.0))
     assert out[40] == POLICY.range_min
+
+
+def test_invalid_beams_fill_round_a_full_turn_not_round_a_fan() -> None:
+    r = np.full(360, 4.0)
+    r[0], r[-1] = np.nan, 1.0  # beam 0 (behind) and the last beam are neighbours on a turn
+    res = ScanResampler(POLICY)
+    assert res(scan_of(r, -math.pi, math.radians(1), range_max=12.0))[0] == 1.0
+    fan = np.full(181, 4.0)
+    fan[0], fan[-1] = np.nan, 1.0  # a 180 deg fan: its ends are far apart
+    out = res(scan_of(fan, -math.pi / 2, math.radians(1), range_max=12.0))
+    assert out[beam(-90)] == 4.0
+    # No valid beam at all: everything reads too close, never free.
+    out = res(scan_of(np.full(360, np.nan), -math.pi, math.radians(1), range_max=12.0))
+    assert np.all(out == POLICY.range_min) and res.invalid_fraction == 1.0
+
+
+def test_widest_invalid_run_ahead() -> None:
+    r = np.full(360, 4.0)
+    r[beam(-10) : beam(10) + 1] = np.nan  # 21 deg straight ahead
+    r[beam(120) : beam(170)] = np.nan  # 50 deg behind on the left: not ahead
+    res = ScanResampler(POLICY)
+    res(scan_of(r, -math.pi, math.radians(1), range_max=12.0))
+    assert res.widest_invalid(0.0, math.pi / 2) == pytest.approx(math.radians(21))
+    assert res.widest_invalid(0.0, math.pi) == pytest.approx(math.radians(50))
 
 
 def test_laser_mounted_backwards() -> None:
@@ -104,8 +134,23 @@ def test_bad_scans_get_clear_errors() -> None:
         scan_of([], 0.0, 0.1)
     with pytest.raises(NonFiniteInput, match="angle_increment"):
         scan_of([1.0, 2.0], 0.0, math.nan)
+    with pytest.raises(NonFiniteInput, match="angle_increment"):
+        scan_of([1.0, 2.0], 0.0, math.inf)
+    with pytest.raises(NonFiniteInput, match="angle_min"):
+        scan_of([1.0, 2.0], math.nan, 0.1)
     with pytest.raises(BridgeError, match="angle_increment is 0"):
         scan_of([1.0, 2.0], 0.0, 0.0)
+    with pytest.raises(BridgeError, match="angle_max 3 rad disagrees with 2 ranges"):
+        LaserScanData(np.ones(2), 0.0, 0.1, angle_max=3.0)
+    with pytest.raises(BridgeError, match="more than one turn"):
+        scan_of(np.ones(100), 0.0, 0.5)
+    with pytest.raises(BridgeError, match=r"range_max 0\.1 m must be above range_min 0\.2"):
+        scan_of([1.0], 0.0, 0.1, range_min=0.2, range_max=0.1)
+    with pytest.raises(BridgeError, match="range_min must be >= 0"):
+        scan_of([1.0], 0.0, 0.1, range_min=-1.0)
+    with pytest.raises(BridgeError, match="ranges must be numbers"):
+        LaserScanData(["far"], 0.0, 0.1)  # type: ignore[arg-type]
+    assert issubclass(BridgeError, InputError)
 
 
 # -- the adapter reproduces the simulator's observation ----------------------------------------

@@ -4,16 +4,20 @@ by a tiny SAC model in a run folder."""
 import csv
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lim2n.cli import main as cli_main
 from lim2n.config import to_dict
 from lim2n.envs import EnvConfig, Lidar, LidarConfig, NavEnv
+from lim2n.errors import InputError
 
 rosbags = pytest.importorskip("rosbags")
 pytest.importorskip("stable_baselines3")
@@ -135,18 +139,21 @@ def build(ts: Any, topic: str, t: float, f: dict[str, Any], ros1: bool) -> tuple
     )
 
 
-def write_bag(path: Path, ros1: bool, with_persons: bool) -> Path:
+def write_bag(path: Path, ros1: bool, with_persons: bool, damage: Any = None) -> Path:
+    """The recording as a bag; ``damage(k, topic, data)`` may replace record ``k``'s bytes."""
     ts = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
     rows = [r for r in recording() if with_persons or r[1] != "/persons"]
     start = 1_700_000_000.0
     writer: Any = Writer1(path) if ros1 else Writer2(path, version=9)
     with writer:
         conns: dict[str, Any] = {}
-        for t, topic, fields in rows:
+        for k, (t, topic, fields) in enumerate(rows):
             msgtype, msg = build(ts, topic, start + t, fields, ros1)
             if topic not in conns:
                 conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
             data = ts.serialize_ros1(msg, msgtype) if ros1 else ts.serialize_cdr(msg, msgtype)
+            if damage is not None:
+                data = damage(k, topic, data)
             writer.write(conns[topic], int((start + t) * 1e9), data)
     return path
 
@@ -207,3 +214,111 @@ def test_replay_command_line(
     assert "no such file" in capsys.readouterr().err
     assert cli_main([*args[:4], "--goal", "5", "2", "--scan-topic", "/lidar"]) == 2
     assert "not in the bag" in capsys.readouterr().err
+
+
+# -- bad bags and mission files: one line naming the file, no traceback ---------------------------
+def cli_error(capsys: pytest.CaptureFixture[str], *args: str) -> str:
+    assert cli_main(["replay", *args]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    return err
+
+
+def test_truncated_or_corrupt_bags_are_one_line_errors(
+    model: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    good1 = write_bag(tmp_path / "rec.bag", ros1=True, with_persons=False)
+    good2 = write_bag(tmp_path / "rec2", ros1=False, with_persons=True)
+    run = ["--model", str(model), "--goal", "5", "2", "--out", str(tmp_path / "out")]
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(good1.read_bytes()[: good1.stat().st_size // 2])
+    noise = tmp_path / "noise.bag"
+    noise.write_bytes(np.random.default_rng(0).bytes(5000))
+    notes = tmp_path / "notes.txt"
+    notes.write_text("not a bag")
+    cut2 = tmp_path / "cut2"
+    cut2.mkdir()
+    (cut2 / "metadata.yaml").write_bytes((good2 / "metadata.yaml").read_bytes())
+    db = next(good2.glob("*.db3"))
+    (cut2 / db.name).write_bytes(db.read_bytes()[: db.stat().st_size // 3])
+    broken_meta = tmp_path / "meta"
+    broken_meta.mkdir()
+    (broken_meta / "metadata.yaml").write_text("rosbag2_bagfile_information: [\n")
+    for bag in (cut, noise, notes, cut2, broken_meta, tmp_path / "empty_dir"):
+        if bag.name == "empty_dir":
+            bag.mkdir()
+        err = cli_error(capsys, str(bag), *run)
+        assert f"bag {bag}: cannot read it as a ROS 1 or ROS 2 bag" in err
+
+
+@pytest.mark.parametrize("ros1", [True, False], ids=["ros1", "ros2"])
+def test_a_bag_with_corrupt_records_replays_with_the_bad_messages_dropped(
+    model: Path, tmp_path: Path, ros1: bool
+) -> None:
+    cut: list[int] = []
+
+    def damage(k: int, topic: str, data: Any) -> Any:
+        if topic == "/scan" and k % 10 == 4:
+            cut.append(k)
+            return data[: len(data) // 3]  # a scan cut short
+        if topic == "/odom" and k == 30:
+            return np.random.default_rng(k).bytes(len(data))  # odometry of random bytes
+        return data
+
+    bag = write_bag(tmp_path / ("rec.bag" if ros1 else "rec"), ros1, False, damage)
+    goal = {"task": "goto", "goal": {"xy": [5.0, 2.0]}}
+    result = replay(bag, model, tmp_path / "out", mission=goal, plot=False)
+    assert len(cut) >= 3 and result.dropped >= len(cut)
+    assert len(result.rows) == 30  # still one tick per scan record
+    bad = [r for r in result.rows if r["reason"].startswith("bad scan: a record")]
+    assert len(bad) == len(cut) and result.driving >= 10
+    for r in result.rows:
+        assert all(math.isfinite(float(r[k])) for k in ("vx", "vy", "w"))
+        assert (float(r["vx"]), float(r["w"])) == (0.0, 0.0) or not r["reason"]
+
+
+@settings(max_examples=8)
+@given(st.floats(0.0, 0.999), st.lists(st.integers(0, 2**31), max_size=30))
+def test_randomly_damaged_bags_replay_or_fail_naming_the_bag(
+    model: Path, tmp_path_factory: pytest.TempPathFactory, keep: float, flips: list[int]
+) -> None:
+    tmp = tmp_path_factory.mktemp("damaged")
+    bag = write_bag(tmp / "rec.bag", ros1=True, with_persons=False)
+    raw = bytearray(bag.read_bytes())
+    for f in flips:
+        raw[f % len(raw)] ^= 0x5A
+    bag.write_bytes(bytes(raw[: max(1, int(len(raw) * (1 - keep * (keep > 0.5))))]))
+    try:
+        replay(
+            bag,
+            model,
+            tmp / "out",
+            mission={"task": "goto", "goal": {"xy": [5.0, 2.0]}},
+            plot=False,
+        )
+    except InputError as exc:
+        assert str(bag) in str(exc) and "\n" not in str(exc), exc
+
+
+def test_mission_files_are_read_guarded(
+    model: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bag = write_bag(tmp_path / "rec.bag", ros1=True, with_persons=False)
+    run = [str(bag), "--model", str(model), "--out", str(tmp_path / "out"), "--no-plot"]
+    binary = tmp_path / "plan.json"
+    binary.write_bytes(b"\xff\xfe{}")
+    assert "not UTF-8" in cli_error(capsys, *run, "--mission", str(binary))
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 5000 + "]" * 5000)
+    assert "nested" in cli_error(capsys, *run, "--mission", str(deep))
+    assert "no such file" in cli_error(capsys, *run, "--mission", str(tmp_path / "nope.json"))
+    listed = tmp_path / "list.json"
+    listed.write_text("[1, 2]")
+    assert f"--mission {listed} must hold one JSON object" in cli_error(
+        capsys, *run, "--mission", str(listed)
+    )
+    assert re.search(
+        r"--scan-timeout: -1(\.0)? is out of range",
+        cli_error(capsys, *run, "--goal", "5", "2", "--scan-timeout", "-1"),
+    )
+    assert "mission.task" in cli_error(capsys, *run, "--mission", '{"task": "dance"}')

@@ -255,3 +255,117 @@ def test_config_from_environment(monkeypatch: pytest.MonkeyPatch, llm: FakeLLM) 
     llm.replies = [GOOD]
     parse_instruction("guide vip 5 to the fridge", backend="openai")
     assert llm.requests[0]["model"] == "env-model" and "format" in llm.requests[0]
+
+
+# -- garbage from the server (issue 17) ------------------------------------------------------
+class RawServer:
+    """Answers every request with one fixed HTTP 200 body, whatever it is."""
+
+    def __init__(self, body: bytes, ctype: str = "application/json") -> None:
+        class Handler(BaseHTTPRequestHandler):
+            def log_message(self, *args: Any) -> None:
+                pass
+
+            def do_POST(self) -> None:
+                self.rfile.read(int(self.headers["Content-Length"]))
+                self.send_response(200)
+                self.send_header("Content-Type", ctype)
+                self.send_header("Content-Length", str(len(body)))
+                self.end_headers()
+                self.wfile.write(body)
+
+        self.server = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.server.daemon_threads = True
+        self.url = f"http://127.0.0.1:{self.server.server_address[1]}/v1"
+        threading.Thread(target=self.server.serve_forever, daemon=True).start()
+
+    def close(self) -> None:
+        self.server.shutdown()
+        self.server.server_close()
+
+
+@pytest.mark.parametrize(
+    ("body", "ctype", "needle"),
+    [
+        (b"<html>hello</html>", "text/html", "not an OpenAI chat completion"),
+        (b"{not json", "application/json", "not an OpenAI chat completion"),
+        (b'{"foo": 1}', "application/json", "no 'choices' list"),
+        (b'{"choices": "abc"}', "application/json", "no 'choices' list"),
+        (b"[1, 2]", "application/json", "no 'choices' list"),
+        (b'{"choices": []}', "application/json", "returned no choices"),
+        (b'{"choices": [{"message": {"content": 5}}]}', "application/json", "is int, not text"),
+    ],
+)
+def test_a_server_that_answers_garbage_gets_a_message_saying_what_was_wrong(
+    body: bytes, ctype: str, needle: str
+) -> None:
+    server = RawServer(body, ctype)
+    try:
+        with pytest.raises(LLMError, match=r"the LLM server at http://127\.0\.0\.1") as err:
+            parse_instruction("go to the fridge", backend="openai", base_url=server.url)
+    finally:
+        server.close()
+    assert needle in str(err.value)
+    assert "check" in str(err.value)  # and what to do
+
+
+@pytest.mark.parametrize(
+    ("margin", "needle"),
+    [
+        ("NaN", "Input should be a finite number"),
+        ("Infinity", "Input should be a finite number"),
+        ("-0.5", "greater than or equal to 0"),
+        ("1e400", "finite number"),
+        ("true", "expected a number of metres"),
+        ('"0.5"', "expected a number of metres"),
+    ],
+)
+def test_a_bad_margin_from_the_model_is_an_error_not_a_plan(
+    llm: FakeLLM, margin: str, needle: str
+) -> None:
+    answer = json.dumps({**GOAL_NONE, "goal": "fridge", "clarify": None})
+    answer = answer.replace(
+        '"constraints": []',
+        f'"constraints": [{{"kind": "safety_zone", "object": "box", "margin": {margin}}}]',
+    )
+    llm.replies = [answer, answer]
+    with pytest.raises(LLMError, match="no valid plan after one repair round") as err:
+        parse(llm, "go to the fridge and keep away from the box")
+    assert needle in str(err.value) and "constraints.0.margin" in str(err.value)
+    assert "rules backend" in str(err.value)  # what to do
+
+
+@pytest.mark.parametrize("vip", ["true", '"5"', "1e30"])
+def test_a_bad_vip_from_the_model_is_an_error_not_a_plan(llm: FakeLLM, vip: str) -> None:
+    answer = json.dumps({**GOOD, "vip": 5}).replace('"vip": 5', f'"vip": {vip}')
+    llm.replies = [answer, answer]
+    with pytest.raises(LLMError, match="vip"):
+        parse(llm)
+
+
+def test_a_deeply_nested_answer_is_repaired_not_a_crash(llm: FakeLLM) -> None:
+    llm.replies = ["[" * 100_000 + "]" * 100_000, GOOD]
+    plan = parse(llm)
+    assert plan["goal"]["name"] == "fridge"
+    assert "nested" in llm.requests[1]["messages"][-1]["content"]
+
+
+@pytest.mark.parametrize(
+    ("option", "needle"),
+    [
+        ({"timeout": float("nan")}, "timeout: expected seconds"),
+        ({"timeout": "5"}, "timeout: expected seconds"),
+        ({"timeout": True}, "timeout: expected seconds"),
+        ({"max_tokens": -1}, "max_tokens"),
+        ({"base_url": "ftp://x"}, "base_url"),
+        ({"extra": [1]}, "extra"),
+        ({"strict": "yes"}, "strict"),
+    ],
+)
+def test_bad_backend_options_are_input_errors_naming_the_option(
+    option: dict[str, Any], needle: str
+) -> None:
+    from lim2n.errors import InputError
+
+    with pytest.raises(InputError, match=needle):
+        OpenAIBackend(SemanticMap.load("apartment"), **option)

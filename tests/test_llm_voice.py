@@ -80,3 +80,29 @@ def test_bad_wav_is_a_clear_error(tmp_path: Path) -> None:
     p.write_text("not audio")
     with pytest.raises(ValueError, match="not a PCM WAV"):
         read_wav(p)
+
+
+def test_wav_with_an_odd_rate_or_too_long_is_an_input_error(tmp_path: Path) -> None:
+    import wave
+
+    from lim2n.errors import InputError
+    from lim2n.llm.asr import AudioError, read_wav
+
+    odd = tmp_path / "odd.wav"
+    with wave.open(str(odd), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(100)
+        w.writeframes(b"\0\0" * 10)
+    with pytest.raises(AudioError, match=r"odd\.wav: a sample rate of 100 Hz"):
+        read_wav(odd)
+    long = tmp_path / "long.wav"
+    with wave.open(str(long), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(8000)
+        w.writeframes(b"\0\0" * 8000 * 121)
+    with pytest.raises(InputError, match=r"long\.wav: 121 s of audio, more than the 120 s"):
+        read_wav(long)
+    with pytest.raises(InputError, match="no such file"):
+        read_wav(tmp_path / "none.wav")

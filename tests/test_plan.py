@@ -217,3 +217,48 @@ def test_the_browser_runs_to_the_click_while_avoiding_the_carpet() -> None:
     told = {(t["source"], t["kind"], t["name"]) for t in data["told"]}
     assert ("text", "potential_obstacle", "carpet") in told
     assert told == {("text", "potential_obstacle", "carpet"), ("sketch", "goal", "goal")}
+
+
+# -- bad input at the door (issue 17) --------------------------------------------------------
+def test_plan_json_goes_through_the_guarded_reader() -> None:
+    with pytest.raises(PlanError, match="the plan: nested more than 64 levels deep"):
+        Plan.from_json("[" * 70 + "]" * 70, "the plan")
+    with pytest.raises(PlanError, match="the plan: nested too deeply to read"):
+        Plan.from_json("[" * 100_000 + "]" * 100_000, "the plan")
+
+
+def test_plan_errors_are_input_errors() -> None:
+    from lim2n.errors import InputError
+
+    assert issubclass(PlanError, InputError)
+    with pytest.raises(InputError, match="the instruction must be text, got int"):
+        make_plan(5, MAP)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("strokes", "clicks", "needle"),
+    [
+        ("abc", [], "'strokes' must be a list, got str"),
+        ([], {"x": 1}, "'clicks' must be a list, got dict"),
+        ([], [[10**400, 1.0]], "click 0 (clicks[0]): expected [x, y]"),
+        ([[[1.0, 1.0], [2.0, float("nan")]]], [], "strokes[0][1]): coordinates must be finite"),
+    ],
+)
+def test_make_plan_refuses_bad_strokes_and_clicks_by_name(
+    strokes: Any, clicks: Any, needle: str
+) -> None:
+    from lim2n.sketch import SketchError
+
+    with pytest.raises(SketchError) as err:
+        make_plan("go to the sofa", MAP, strokes, clicks)
+    assert needle in str(err.value)
+
+
+def test_lim2n_plan_reads_the_sketch_through_the_guarded_reader(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "sketch.json"
+    bad.write_bytes(b'{"strokes": [], "clicks": [[1, 1]]}\xff')
+    assert main(["plan", "--map", "apartment", "--text", "go", "--sketch", str(bad)]) != 0
+    err = capsys.readouterr().err
+    assert "sketch.json: not UTF-8 text" in err and "\n" not in err.strip()

@@ -46,6 +46,21 @@ def test_unknown_policies_say_what_is_accepted(name: str) -> None:
         PolicyRef(name)
 
 
+def test_a_zip_that_is_no_sb3_model_is_refused_by_name(tmp_path: Path) -> None:
+    import zipfile
+
+    from lim2n.errors import InputError
+
+    fake = tmp_path / "model.zip"
+    with zipfile.ZipFile(fake, "w") as archive:
+        archive.writestr("notes.txt", "not a model")
+    with pytest.raises(InputError, match=r"policy .*model\.zip: not an SB3 model \.zip \(no data"):
+        PolicyRef(str(fake))
+    fake.write_bytes(b"PK\x03\x04 truncated")
+    with pytest.raises(InputError, match=r"not an SB3 model \.zip"):
+        PolicyRef(str(fake))
+
+
 def test_builtins_need_no_run_config() -> None:
     assert all(PolicyRef(n).env_config() is None and not PolicyRef(n).is_model for n in NAMES)
 

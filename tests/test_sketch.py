@@ -329,3 +329,34 @@ def test_interpret_strokes_gives_the_items() -> None:
     items = interpret_strokes([[[4.5, 2.5], [4.5, 4.5]]], [[9.0, 6.4]], MAP).items
     assert [i.kind for i in items] == ["route", "goal"]
     assert items[1].xy == (9.0, 6.4)
+
+
+# -- bad input at the door (issue 17) --------------------------------------------------------
+def test_cli_reads_stdin_with_the_guarded_reader(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import io
+
+    monkeypatch.setattr("sys.stdin", io.StringIO('{"clicks": [[9.0, 6.4]]}'))
+    assert main(["sketch", "--map", "apartment", "--json", "-"]) == 0
+    assert json.loads(capsys.readouterr().out)["items"][0]["xy"] == [9.0, 6.4]
+    deep = "[" * 100 + "]" * 100
+    monkeypatch.setattr("sys.stdin", io.TextIOWrapper(io.BytesIO(deep.encode())))
+    assert main(["sketch", "--map", "apartment", "--json", "-"]) != 0
+    assert "-: nested more than 64 levels deep" in capsys.readouterr().err
+    monkeypatch.setattr("sys.stdin", io.TextIOWrapper(io.BytesIO(b'{"clicks": []}\xff')))
+    assert main(["sketch", "--map", "apartment", "--json", "-"]) != 0
+    assert "-: stdin is not UTF-8 text" in capsys.readouterr().err
+
+
+def test_sketch_config_ranges_are_checked_with_their_keys() -> None:
+    from lim2n.config import ConfigError, from_dict
+    from lim2n.errors import InputError
+
+    with pytest.raises(ConfigError, match=r"SketchConfig.time_budget: nan is not a finite"):
+        SketchConfig(time_budget=float("nan"))
+    with pytest.raises(InputError, match="max_points"):
+        from_dict(SketchConfig, {"max_points": 1})
+    with pytest.raises(InputError, match="waypoint_min_spacing < waypoint_max_spacing"):
+        SketchConfig(waypoint_min_spacing=2.0)
+    assert issubclass(SketchError, InputError)

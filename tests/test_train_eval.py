@@ -1,5 +1,9 @@
 """train.py and evaluate.py: a tiny SAC run, resume, and seeded evaluation."""
 
+import contextlib
+import importlib.util
+import io
+import json
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -75,15 +79,21 @@ def test_tiny_sac_run_writes_run_folder_and_resumes(tmp_path: Path) -> None:
     assert result["episodes"] == 1
     with pytest.raises(ConfigError, match="exists"):
         train(cfg, progress_bar=False)
+    written = (run / "config.yaml").read_bytes()
+    with pytest.raises(ConfigError, match=r"changes sac\.batch_size 32 -> 64, which the saved"):
+        train(replace(cfg, sac=replace(cfg.sac, batch_size=64)), resume=ckpts[-1])
     resumed = train(
         replace(cfg, total_steps=450, run_name=""), resume=ckpts[-1], progress_bar=False
     )
     assert resumed == run
-    assert TrainConfig.load(run / "config.yaml").run_name == "t"  # the folder it continues
+    # The run's config stays what the model was trained with; the resume is recorded.
+    assert (run / "config.yaml").read_bytes() == written
     meta = (run / "meta.json").read_text()
     assert '"num_timesteps": 450' in meta
     # The checkpoint's replay buffer came back with it.
     assert ckpts[-1].name.replace("model_", "model_replay_buffer_").replace(".zip", ".pkl") in meta
+    (record,) = json.loads(meta)["resumes"]
+    assert record["at_steps"] == 300 and record["changes"] == {"total_steps": [300, 450]}
 
 
 def test_fine_tune_starts_from_a_model_in_its_own_folder(tmp_path: Path) -> None:
@@ -97,6 +107,10 @@ def test_fine_tune_starts_from_a_model_in_its_own_folder(tmp_path: Path) -> None
     with pytest.raises(ConfigError, match="no such model file"):
         train(replace(cfg, run_name="lost", init_from=str(tmp_path / "nope.zip")))
     assert not (tmp_path / "lost").exists()  # refused before anything was written
+    # Its replay buffer holds one env per row: two envs would write two per row into it.
+    with pytest.raises(ConfigError, match="replay buffer holds rows of 1 envs; set n_envs: 1"):
+        train(replace(cfg, run_name="lost", init_from=str(ckpt), n_envs=2))
+    assert not (tmp_path / "lost").exists()
     tuned = train(
         replace(cfg, run_name="tuned", init_from=str(ckpt), total_steps=100), progress_bar=False
     )
@@ -243,3 +257,40 @@ def test_reconfigure_changes_what_episodes_draw_and_nothing_fixed() -> None:
     with pytest.raises(ValueError, match=r"cannot change observation, world\.map"):
         env.reconfigure({"observation": {"types": {"scan": {}}}, "world": {"map": "station"}})
     assert len(env.crowd) == 3  # the failed call left the env as it was
+
+
+def evaluate_main(argv: list[str]) -> tuple[int, str]:
+    """evaluate.py's main in this process: its exit status and stderr."""
+    spec = importlib.util.spec_from_file_location("lim2n_evaluate_script", ROOT / "evaluate.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = module.main(argv)
+    return code, err.getvalue()
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["--episodes", "0"], "argument --episodes: 0 is out of range; it must be 1 to"),
+        (["--policy", "gap", "--episodes", "-2"], "argument --episodes: -2 is out of range"),
+        (["--workers", "lots"], "argument --workers: 'lots' is not an integer from 1"),
+        (["--seed", "-1"], "argument --seed: -1 is out of range"),
+        (["--config", "nope.yaml"], "nope.yaml: no such YAML file"),
+        (["--config", "README.md"], "README.md: not valid YAML"),
+        (["--map", "apartment"], "--map goes with --policy"),
+        (["--policy", "gap", "--map", "nowhere"], "map 'nowhere'"),
+        (["--policy", "README.md"], "policy 'README.md': use 'planner'"),
+        (["--method", "magic"], "unknown method 'magic'"),
+        (["--told"], "argument --told: expected one argument"),
+    ],
+)
+def test_evaluate_py_refuses_bad_arguments_in_one_line(
+    argv: list[str], words: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(ROOT)
+    code, err = evaluate_main(argv)
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert err.startswith("evaluate.py: error: ") and words in err, err

@@ -205,3 +205,43 @@ def test_the_robots_own_map_in_the_page(flat_server: str, browser: Any) -> None:
     page.screenshot(path=str(ARTIFACTS / "ui_nav2_flat.png"))
     assert not errors, errors
     page.close()
+
+
+def test_run_is_disabled_while_a_run_starts(server: str, browser: Any) -> None:
+    """A second click on Run cannot start a second run into the same page: Run is disabled
+    from the click until the run ends, and given back when a run is refused."""
+    page = browser.new_page(viewport={"width": 1280, "height": 860})
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    posts: list[str] = []
+    page.on(
+        "request",
+        lambda r: (
+            posts.append(r.url) if r.method == "POST" and r.url.endswith("/api/run") else None
+        ),
+    )
+    page.goto(server + "/")
+    page.wait_for_selector("body[data-ready='1']")
+    page.click("#tool-goal")
+    page.mouse.click(*to_client(page, 9.0, 6.4))
+    page.wait_for_selector("#items li[data-kind='goal']")
+    page.select_option("#speed", "0")
+    # Three clicks in one go, as an impatient hand (or a double-click) gives them.
+    state = page.evaluate(
+        "() => { const b = document.getElementById('run'); b.click();"
+        " const s = [b.disabled, document.body.dataset.run]; b.click(); b.click(); return s; }"
+    )
+    assert state == [True, "starting"]
+    page.wait_for_selector("body[data-outcome]", timeout=120_000)
+    assert len(posts) == 1, posts
+    assert page.locator("#run").is_enabled()
+    # A refused run (no goal) gives Run back with the server's message.
+    page.click("#clear")
+    page.fill("#instruction", "")
+    page.wait_for_selector("#items li", state="detached")
+    page.click("#run")
+    page.wait_for_selector("#message.error")
+    assert "goal" in (page.locator("#message").text_content() or "")
+    assert page.locator("#run").is_enabled() and len(posts) == 2
+    assert not errors, errors
+    page.close()

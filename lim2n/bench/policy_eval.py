@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 
 import lim2n  # noqa: F401  (registers the envs)
-from lim2n.config import apply_settings
+from lim2n.config import ConfigError, apply_settings
 from lim2n.envs.config import EnvConfig
 from lim2n.metrics import run_episode, summarise
 from lim2n.policies.registry import PolicyRef
@@ -33,7 +33,9 @@ def evaluate(
     registry name or a model ``.zip``) and summarise them; ``config`` defaults to the
     model's run config, else the env's defaults."""
     if episodes < 1:
-        raise ValueError(f"episodes must be >= 1, got {episodes}")
+        raise ConfigError(f"episodes must be >= 1, got {episodes}")
+    if seed < 0:
+        raise ConfigError(f"seed must be >= 0 (episode seeds are seed, seed + 1, ...), got {seed}")
     ref = PolicyRef(policy)
     env = gym.make(
         "lim2n/Nav-v0", config=EnvConfig.load(ref.env_config() if config is None else config)

@@ -31,10 +31,17 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 from numba import njit
 
+from lim2n.config import ConfigError, num, validate
 from lim2n.envs.types import Array, FloatArray
 
 if TYPE_CHECKING:
     from lim2n.envs.occupancy import OccupancyGrid
+
+MAX_BEAMS = 8192
+"""The most beams a scan may have: more than any 2D scanner gives (a SICK at 0.1° has 3600),
+and a bound on the memory and time of every cast and observation."""
+MAX_RANGE = 100.0
+"""The longest range in m a scanner may have (long-range 2D scanners reach about 80 m)."""
 
 EMPTY_SEGMENTS: FloatArray = np.zeros((0, 4), dtype=np.float64)
 EMPTY_CIRCLES: FloatArray = np.zeros((0, 3), dtype=np.float64)
@@ -65,46 +72,41 @@ class LidarConfig:
 
     preset: str = ""
     """Name of the preset this config started from (empty: none); see ``PRESETS``."""
-    num_beams: int = 360
+    num_beams: int = num(360, ge=1, le=MAX_BEAMS, unit="beams")
     """Beams per scan."""
-    fov: float = 2 * math.pi
+    fov: float = num(2 * math.pi, ge=0.01, le=2 * math.pi + 1e-9, unit="rad")
     """Field of view in rad, centred on the robot's heading; 2*pi is a full turn."""
-    range_min: float = 0.15
+    range_min: float = num(0.15, ge=0, le=MAX_RANGE, unit="m")
     """Shortest measurable range in m."""
-    range_max: float = 12.0
+    range_max: float = num(12.0, ge=0.1, le=MAX_RANGE, unit="m")
     """Longest range in m; beams that hit nothing return it."""
-    noise_std: float = 0.0
+    noise_std: float = num(0.0, ge=0, le=1.0, unit="m")
     """Standard deviation of additive Gaussian range noise on hits, in m."""
-    noise_rel: float = 0.0
+    noise_rel: float = num(0.0, ge=0, le=1.0)
     """More noise std as a fraction of the range (0.01: 1 cm at 1 m); adds to noise_std."""
-    dropout: float = 0.0
+    dropout: float = num(0.0, ge=0, lt=1.0)
     """Probability that a beam returns no echo (reported as range_max)."""
 
     def __post_init__(self) -> None:
-        if self.num_beams < 1:
-            raise ValueError(f"num_beams must be >= 1, got {self.num_beams}")
-        if not 0 < self.fov <= 2 * math.pi + 1e-9:
-            raise ValueError(f"fov must be in (0, 2*pi] rad, got {self.fov}")
-        if not 0 <= self.range_min < self.range_max:
-            raise ValueError(
-                f"need 0 <= range_min < range_max, got {self.range_min} and {self.range_max}"
+        validate(self, "lidar", recursive=False)
+        if not self.range_min < self.range_max:
+            raise ConfigError(
+                f"lidar.range_min and lidar.range_max: need 0 <= range_min < range_max, got "
+                f"{self.range_min} and {self.range_max} m"
             )
-        if self.noise_std < 0 or self.noise_rel < 0:
-            raise ValueError(
-                f"noise_std and noise_rel must be >= 0, got {self.noise_std}, {self.noise_rel}"
-            )
-        if not 0 <= self.dropout < 1:
-            raise ValueError(f"dropout must be a probability in [0, 1), got {self.dropout}")
         if self.preset and self.preset not in self.PRESETS:
-            raise ValueError(
-                f"unknown lidar preset {self.preset!r}; choose one of {sorted(self.PRESETS)}"
+            raise ConfigError(
+                f"lidar.preset: unknown lidar preset {self.preset!r}; choose one of "
+                f"{sorted(self.PRESETS)}"
             )
 
     @classmethod
     def from_preset(cls, name: str, **overrides: Any) -> LidarConfig:
         """The config of preset ``name``, with ``overrides`` (field name -> value) applied."""
         if name not in cls.PRESETS:
-            raise ValueError(f"unknown lidar preset {name!r}; choose one of {sorted(cls.PRESETS)}")
+            raise ConfigError(
+                f"lidar.preset: unknown lidar preset {name!r}; choose one of {sorted(cls.PRESETS)}"
+            )
         return cls(**{**cls.PRESETS[name], **overrides, "preset": name})
 
     @property
@@ -179,6 +181,10 @@ def _cast_fan(
             # One beam of margin either side; the exact test below decides.
             k0 = int(math.ceil((rel - w * 2.0 * math.pi) / inc)) - 1
             k1 = int(math.floor((rel - w * 2.0 * math.pi + span) / inc)) + 1
+            if not full:
+                # A partial fan has beams 0..n-1 only; a narrow fan's span would otherwise
+                # be walked beam by beam far past its ends.
+                k0, k1 = max(k0, 0), min(k1, n - 1)
             for k in range(k0, k1 + 1):
                 i = k % n if full else k
                 if i < 0 or i >= n:
@@ -209,6 +215,8 @@ def _cast_fan(
         for w in range(n_wrap):
             k0 = int(math.ceil((rel - w * 2.0 * math.pi) / inc)) - 1
             k1 = int(math.floor((rel - w * 2.0 * math.pi + 2.0 * half) / inc)) + 1
+            if not full:
+                k0, k1 = max(k0, 0), min(k1, n - 1)
             for kk in range(k0, k1 + 1):
                 i = kk % n if full else kk
                 if i < 0 or i >= n:

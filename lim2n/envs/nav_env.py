@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -20,7 +21,10 @@ from lim2n.envs.constraints import (
     SafetyZone,
     ViaPoint,
     constraints_from,
+    is_real,
     mission_from,
+    polygon_from,
+    real_numbers,
     vertices,
     via_from,
 )
@@ -29,12 +33,14 @@ from lim2n.envs.guidance import Guidance
 from lim2n.envs.lidar import Lidar
 from lim2n.envs.merged_scan import RegionSet, merge_scan
 from lim2n.envs.observation import build_observation
+from lim2n.envs.occupancy import brief
 from lim2n.envs.pedestrians import Crowd, PedestrianSpec
 from lim2n.envs.robot import make_robot
-from lim2n.envs.static_map import StaticMap, rectangle
+from lim2n.envs.static_map import MAX_ID, StaticMap, rectangle
 from lim2n.envs.tasks import TASK_MODES, TaskMode
 from lim2n.envs.types import Array, FloatArray
 from lim2n.envs.world import FreeSpaceError, World
+from lim2n.errors import OptionError
 
 if TYPE_CHECKING:
     from lim2n.envs.state import NavState, RenderState
@@ -43,7 +49,13 @@ if TYPE_CHECKING:
 class ResetError(RuntimeError):
     """A random reset found no layout of this map where the start, the goal and the people
     fit, in :attr:`NavEnv.reset_attempts` draws; the message names the map, the seed, what
-    did not fit and which setting to change."""
+    did not fit and which setting to change. Not bad input: the options were sound (bad
+    options raise :class:`~lim2n.errors.OptionError` before anything is drawn)."""
+
+
+CONSTRAINT_SLACK = 1.0
+"""How far in m a told constraint's or an extra obstacle's corners may lie outside the map's
+rectangle (an outline drawn a little past a wall)."""
 
 
 class _Unplaced(FreeSpaceError):
@@ -184,7 +196,17 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     ``randomize_obstacles: bool``. What the options leave random is drawn again, random
     obstacles included, when it does not fit the map (up to ``reset_attempts`` layouts, all from
     the seeded generator, so a seed still gives one episode); then :class:`ResetError` says what
-    to change. A pinned start or goal that is not free space fails at once.
+    to change. ``start`` may also be ``[x, y]`` (a random heading).
+
+    Every option is checked before anything is drawn, and bad ones raise
+    :class:`~lim2n.errors.OptionError` naming the option: unknown keys (the message lists the
+    known ones); points that are not finite real numbers (a bool or a string is not one) or lie
+    off the map; a start, goal, via point or checkpoint inside a static obstacle (the message
+    says which, and where the nearest free space is); polygons with fewer than 3 distinct
+    corners, no area, crossing edges or corners more than ``CONSTRAINT_SLACK`` m off the map;
+    a ``randomize_obstacles`` that is not true or false; pedestrian and VIP ids outside
+    0..``MAX_ID`` or used twice. A pinned start, goal or person that is not free space in the
+    episode's layout fails at once, with the same error.
 
     ## Version history
     * v0: initial release.
@@ -277,6 +299,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         ]
         if "start" in options:
             start = _pose_option(options["start"], "start")
+            if start.shape[0] == 2:
+                start = np.array([start[0], start[1], rng.uniform(-math.pi, math.pi)])
             self._check_free(start[:2], "start")
         else:
             xy = self._sample_clear_of(given, clearance, "start")
@@ -284,7 +308,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.robot.reset((float(start[0]), float(start[1]), float(start[2])))
         if "mission" in options:
             if "goal" in options:
-                raise ValueError("give the goal inside the mission, not as a separate option")
+                raise OptionError(
+                    "reset option goal: give the goal inside the mission, not as a separate option"
+                )
             mission = mission_from(options["mission"], "reset option mission", cfg.task.via_radius)
         else:
             if "goal" in options:
@@ -293,7 +319,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
                 goal = self._sample_goal(given, clearance, start[:2])
             mission = Mission("goto", goal=(float(goal[0]), float(goal[1])))
         if mission.goal is not None and mission.task != "follow":
-            self._check_free(np.asarray(mission.goal), "goal")
+            self._check_free(
+                np.asarray(mission.goal), "mission.goal" if "mission" in options else "goal"
+            )
         self.goal = np.asarray(mission.goal if mission.goal is not None else start[:2], float)
         told: tuple[Constraint, ...] = ()
         if "constraints" in options:
@@ -414,20 +442,28 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     def _reset_crowd(self, options: dict[str, Any]) -> None:
         """Place the pedestrians: those in ``options["pedestrians"]``, then random ones."""
         raw = options.get("pedestrians") or []
-        if not isinstance(raw, list | tuple):
-            raise ValueError("reset option pedestrians must be a list of {id, position, ...}")
-        specs = [
-            p if isinstance(p, PedestrianSpec) else PedestrianSpec.from_dict(p, f"pedestrians[{i}]")
-            for i, p in enumerate(raw)
-        ]
+        specs = [_pedestrian(p, f"reset option pedestrians[{i}]") for i, p in enumerate(raw)]
         names = {p.id: p.name for p in self.world.map.people}
-        self.crowd.reset(
-            self.np_random, self.world, self.robot.position, specs, names, keep_clear=[self.goal]
-        )
+        try:
+            self.crowd.reset(
+                self.np_random,
+                self.world,
+                self.robot.position,
+                specs,
+                names,
+                keep_clear=[self.goal],
+            )
+        except ValueError as exc:
+            # A person pinned where the episode has no free space: the option's fault.
+            raise _option_error(exc, "reset option pedestrians") from exc
 
     def _reset_mode(self) -> None:
         """Start Task Mode Processing for the mission (after the crowd is placed)."""
-        self.task = TASK_MODES[self.mission.task](self, self.mission, self.config.task)
+        try:
+            self.task = TASK_MODES[self.mission.task](self, self.mission, self.config.task)
+        except ValueError as exc:
+            # A VIP no pedestrian of the episode has: the mission option's fault.
+            raise _option_error(exc, "reset option mission") from exc
         if self.mission.task == "follow":
             # Following ends where the VIP is going: its last route point, if it has one.
             slot = self.task.vip_slot
@@ -546,22 +582,13 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
+        # Checked before seeding: bad options leave the env as it was.
+        options = self._check_options(options)
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - self._option_keys()
-        if unknown:
-            raise ValueError(
-                f"unknown reset option {sorted(unknown)[0]!r}; "
-                f"expected any of {sorted(self._option_keys())}"
-            )
         randomize = options.get("randomize_obstacles", self.config.randomize_obstacles)
         extra = [
-            vertices(
-                constraints_from([{"kind": "potential_obstacle", "polygon": p}], "obstacles")[
-                    0
-                ].region
-            )
-            for p in options.get("obstacles") or []
+            vertices(polygon_from(p, f"reset option obstacles[{i}]"))
+            for i, p in enumerate(options.get("obstacles") or [])
         ]
         self._note_seed()
         failed: dict[str, int] = {}
@@ -674,17 +701,165 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         return self.touched_potential_obstacle or self.entered_safety_zone or self.missed_waypoint
 
     def _option_keys(self) -> set[str]:
+        return set(self._option_checks())
+
+    def _option_checks(self) -> dict[str, Callable[[Any, str], None]]:
+        """Each reset option and its check at the door (a subclass with more options adds
+        theirs): ``check(value, "reset option <key>")`` raises :class:`OptionError`."""
         return {
-            "start",
-            "goal",
-            "mission",
-            "constraints",
-            "hazards",
-            "checkpoints",
-            "randomize_obstacles",
-            "obstacles",
-            "pedestrians",
+            "start": self._check_start,
+            "goal": self._check_goal,
+            "mission": self._check_mission,
+            "constraints": self._check_constraints,
+            "hazards": self._check_constraints,
+            "checkpoints": self._check_checkpoints,
+            "randomize_obstacles": _check_bool,
+            "obstacles": self._check_obstacles,
+            "pedestrians": self._check_pedestrians,
         }
+
+    def _check_options(self, options: Any) -> dict[str, Any]:
+        """A copy of the reset ``options``, each checked (:meth:`_option_checks`); raises
+        :class:`OptionError` naming the first bad one and saying what it takes."""
+        if options is None:
+            return {}
+        if not isinstance(options, Mapping):
+            raise OptionError(
+                f"reset options: expected a mapping of option names to values, got {brief(options)}"
+            )
+        checks = self._option_checks()
+        for key in options:
+            if key not in checks:
+                raise OptionError(
+                    f"unknown reset option {brief(key)}; expected any of {sorted(checks)}"
+                )
+        if "mission" in options and "goal" in options:
+            raise OptionError(
+                "reset option goal: give the goal inside the mission, not as a separate option"
+            )
+        for key, value in options.items():
+            checks[key](value, f"reset option {key}")
+        return dict(options)
+
+    def _check_start(self, value: Any, where: str) -> None:
+        xy = _pose_option(value, "start")[:2]
+        self._check_on_map(xy, where)
+        self._check_not_inside(xy, "start")
+
+    def _check_goal(self, value: Any, where: str) -> None:
+        xy = _xy_option(value, "goal")
+        self._check_on_map(xy, where)
+        self._check_not_inside(xy, "goal")
+
+    def _check_mission(self, value: Any, where: str) -> None:
+        mission = mission_from(value, where, self.config.task.via_radius)
+        if mission.goal is not None:
+            goal = np.asarray(mission.goal, dtype=np.float64)
+            self._check_on_map(goal, f"{where}: goal")
+            if mission.task != "follow":
+                self._check_not_inside(goal, "mission.goal")
+        self._check_vias(mission.via, f"{where}: via")
+
+    def _check_checkpoints(self, value: Any, where: str) -> None:
+        self._check_vias(via_from(value, where, self.config.task.via_radius), where)
+
+    def _check_vias(self, via: tuple[ViaPoint, ...], where: str) -> None:
+        m = self.world.map
+        for i, v in enumerate(via):
+            here = f"{where}[{i}]" + (f" ({v.name})" if v.name else "")
+            xy = np.asarray(v.xy, dtype=np.float64)
+            self._check_on_map(xy, here)
+            inside = m.obstacle_at(float(xy[0]), float(xy[1]))
+            if inside is not None:
+                raise OptionError(
+                    f"{here}: ({xy[0]:g}, {xy[1]:g}) lies inside {inside} on map {m.name!r}, "
+                    f"where the robot cannot pass{self._nearest_free_words(xy)}"
+                )
+
+    def _check_constraints(self, value: Any, where: str) -> None:
+        for i, c in enumerate(constraints_from(value, where)):
+            shape = c.polygon if isinstance(c, PotentialObstacle) else c.footprint
+            self._check_polygon_on_map(shape, f"{where}[{i}]" + (f" ({c.name})" if c.name else ""))
+
+    def _check_obstacles(self, value: Any, where: str) -> None:
+        if value is None:
+            return
+        if not isinstance(value, list | tuple):
+            raise OptionError(
+                f"{where}: expected a list of polygons [[x, y], ...], got {brief(value)}"
+            )
+        for i, p in enumerate(value):
+            self._check_polygon_on_map(polygon_from(p, f"{where}[{i}]"), f"{where}[{i}]")
+
+    def _check_pedestrians(self, value: Any, where: str) -> None:
+        if value is None:
+            return
+        if not isinstance(value, list | tuple):
+            raise OptionError(
+                f"{where}: expected a list of {{id, position, ...}} mappings, got {brief(value)}"
+            )
+        seen: dict[int, int] = {}
+        for i, p in enumerate(value):
+            here = f"{where}[{i}]"
+            spec = _pedestrian(p, here)
+            if spec.id in seen:
+                raise OptionError(
+                    f"{here}.id: ids must be unique; id {spec.id} is also that of "
+                    f"pedestrians[{seen[spec.id]}]"
+                )
+            seen[spec.id] = i
+            self._check_on_map(spec.position, f"{here}.position")
+            for k, point in enumerate(spec.route):
+                self._check_on_map(point, f"{here}.route[{k}]")
+
+    def _check_on_map(self, xy: FloatArray, where: str) -> None:
+        m = self.world.map
+        x, y = float(xy[0]), float(xy[1])
+        if not m.contains(x, y):
+            raise OptionError(
+                f"{where}: ({x:g}, {y:g}) lies outside map {m.name!r} ({m.extent()}); give a "
+                "point on the map"
+            )
+
+    def _check_polygon_on_map(self, poly: Polygon, where: str) -> None:
+        m = self.world.map
+        x0, y0, x1, y1 = m.bounds
+        s = CONSTRAINT_SLACK
+        for x, y in vertices(poly):
+            if not (x0 - s <= x <= x1 + s and y0 - s <= y <= y1 + s):
+                raise OptionError(
+                    f"{where}: corner ({x:g}, {y:g}) lies outside map {m.name!r} "
+                    f"({m.extent()}, give or take {s:g} m); draw it on the map"
+                )
+
+    def _check_not_inside(self, xy: FloatArray, what: str) -> None:
+        """Refuse a pinned start or goal inside a static obstacle, before anything is drawn."""
+        inside = self.world.map.obstacle_at(float(xy[0]), float(xy[1]))
+        if inside is not None:
+            raise OptionError(self._not_free_message(xy, what, f"it lies inside {inside}"))
+
+    def _nearest_free_words(self, xy: FloatArray) -> str:
+        """``"; the nearest free space ... is about [x, y]"`` for a message, or ``""``."""
+        w = self.world
+        rows, cols = np.nonzero(w.clearance >= self.robot.radius + w.config.resolution)
+        if rows.size == 0:
+            return ""
+        pts = np.asarray(
+            w.to_metres(cols.astype(np.float64), rows.astype(np.float64)), dtype=np.float64
+        ).reshape(-1, 2)
+        best = pts[int(np.argmin(np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1])))]
+        return (
+            f"; the nearest free space for a robot of radius {self.robot.radius} m is about "
+            f"[{best[0]:.2f}, {best[1]:.2f}]"
+        )
+
+    def _not_free_message(self, xy: FloatArray, what: str, why: str) -> str:
+        return (
+            f"reset option {what}={[round(float(v), 3) for v in xy]} is not free space for a "
+            f"robot of radius {self.robot.radius} m on map {self.world.map.name!r} "
+            f"({_extent(self.world.map)}): {why}{self._nearest_free_words(xy)}; pick a point "
+            "at least that far from every obstacle, in known space"
+        )
 
     def _reward_names(self) -> list[str]:
         return list(self._reward_terms(StepOutcome()))
@@ -766,12 +941,16 @@ class NavEnv(gym.Env[Any, np.ndarray]):
 
     def _check_free(self, xy: FloatArray, what: str) -> None:
         if not self.world.is_free(xy, self.robot.radius):
-            raise ValueError(
-                f"reset option {what}={[round(float(v), 3) for v in xy]} is not free space "
-                f"for a robot of radius {self.robot.radius} m on map {self.world.map.name!r} "
-                f"({_extent(self.world.map)}); pick a point at least that far from every "
-                "obstacle, in known space"
+            gap = self.world.obstacle_distance(float(xy[0]), float(xy[1]))
+            inside = self.world.map.obstacle_at(float(xy[0]), float(xy[1]))
+            why = (
+                f"it lies inside {inside}"
+                if inside is not None
+                else f"it is {gap:.2f} m from an obstacle"
+                if math.isfinite(gap) and gap < self.robot.radius
+                else "it lies inside an obstacle or in unknown space"
             )
+            raise OptionError(self._not_free_message(xy, what, why))
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -822,22 +1001,78 @@ def _far_from(region: Polygon, points: tuple[FloatArray, ...], distance: float) 
 _NO_CIRCLES: FloatArray = np.zeros((0, 3), dtype=np.float64)
 
 
-def _finite_list(value: Any, n: int, what: str) -> FloatArray:
-    try:
-        arr = np.asarray(value, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"reset option {what} must be {n} numbers, got {value!r}") from exc
-    if arr.shape[0] != n or not np.all(np.isfinite(arr)):
-        raise ValueError(f"reset option {what} must be {n} finite numbers, got {value!r}")
-    return arr
-
-
 def _pose_option(value: Any, what: str) -> FloatArray:
-    return _finite_list(value, 3, f"{what} ([x, y, theta] in m, m, rad)")
+    """``[x, y, theta]`` (m, m, rad) or ``[x, y]``, each a finite real number."""
+    return real_numbers(
+        value, (2, 3), f"reset option {what}", "[x, y, theta] in m, m, rad (or [x, y])"
+    )
 
 
 def _xy_option(value: Any, what: str) -> FloatArray:
-    return _finite_list(value, 2, f"{what} ([x, y] in m)")
+    return real_numbers(value, (2,), f"reset option {what}", "two finite numbers [x, y] in m")
+
+
+def _check_bool(value: Any, where: str) -> None:
+    if not isinstance(value, bool | np.bool_):
+        raise OptionError(f"{where}: expected true or false, got {brief(value)}")
+
+
+def _pedestrian(value: Any, where: str) -> PedestrianSpec:
+    """A scenario pedestrian from a :class:`PedestrianSpec` or its mapping, checked strictly:
+    an id in 0..MAX_ID, points of finite real numbers, ``loop`` true or false, a string name."""
+    if isinstance(value, PedestrianSpec):
+        data: dict[str, Any] = {
+            "id": value.id,
+            "position": value.position,
+            "route": list(value.route),
+            "loop": value.loop,
+            "name": value.name,
+        }
+    elif isinstance(value, dict):
+        data = value
+    else:
+        raise OptionError(f"{where}: expected a mapping with id and position, got {brief(value)}")
+    pid = data.get("id")
+    if isinstance(pid, bool | np.bool_) or not isinstance(pid, int | np.integer):
+        raise OptionError(f"{where}.id: expected an integer id, got {brief(pid)}")
+    if not 0 <= pid <= MAX_ID:
+        raise OptionError(f"{where}.id: expected an id in 0..{MAX_ID}, got {brief(pid)}")
+    if "position" in data:
+        real_numbers(data["position"], (2,), f"{where}.position", "two finite numbers [x, y] in m")
+    if "goal" in data:
+        real_numbers(data["goal"], (2,), f"{where}.goal", "two finite numbers [x, y] in m")
+    route = data.get("route")
+    if route is not None:
+        if not isinstance(route, list | tuple):
+            raise OptionError(
+                f"{where}.route: expected a list of [x, y] points, got {brief(route)}"
+            )
+        for k, point in enumerate(route):
+            real_numbers(point, (2,), f"{where}.route[{k}]", "two finite numbers [x, y] in m")
+    if "loop" in data:
+        _check_bool(data["loop"], f"{where}.loop")
+    if not isinstance(data.get("name", ""), str):
+        raise OptionError(f"{where}.name: expected a string, got {brief(data['name'])}")
+    speed = data.get("speed")
+    if speed is not None and not is_real(speed):
+        raise OptionError(f"{where}.speed: expected a speed in m/s, got {brief(speed)}")
+    if isinstance(value, PedestrianSpec):
+        return value
+    try:
+        return PedestrianSpec.from_dict(value, where)
+    except ValueError as exc:
+        raise _option_error(exc, where) from exc
+
+
+def _option_error(exc: ValueError, where: str) -> OptionError:
+    """``exc`` (raised below the env about an option) as an :class:`OptionError` whose
+    message names the option."""
+    text = str(exc)
+    if not text.startswith("reset option"):
+        text = f"{where}: {text}"
+    if isinstance(exc, OptionError) and text == str(exc):
+        return exc
+    return OptionError(text)
 
 
 if TYPE_CHECKING:

@@ -26,13 +26,20 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from lim2n.config import ConfigError, from_dict
+from lim2n.config import ConfigError, from_dict, num, validate
+from lim2n.envs.lidar import MAX_BEAMS
+from lim2n.envs.pedestrians import MAX_PEDESTRIANS
 from lim2n.envs.types import Array
 
 if TYPE_CHECKING:
     from lim2n.envs.state import ObservedState
 
 OBSERVATION_TYPES: dict[str, type[ObservationType]] = {}
+
+MAX_DISTANCE = 1000.0
+"""The longest distance in m an observation type may scale by or look over."""
+MAX_LOCAL_MAP_SIZE = 1024
+"""The most cells a side of the local map may have (a million per observation)."""
 
 
 def register_observation(name: str) -> Callable[[type[ObservationType]], type[ObservationType]]:
@@ -74,10 +81,13 @@ def parse_params(name: str, params: dict[str, Any]) -> Any:
     """Validate the config params of observation type ``name``."""
     if name not in OBSERVATION_TYPES:
         raise ConfigError(
-            f"unknown observation type {name!r}; registered: {', '.join(sorted(OBSERVATION_TYPES))}"
+            f"observation.types.{name}: unknown observation type {name!r}; registered: "
+            f"{', '.join(sorted(OBSERVATION_TYPES))}"
         )
     cls = OBSERVATION_TYPES[name]
-    return from_dict(cls.Params, params or {}, where=f"observation.types.{name}")
+    if params is None:
+        params = {}
+    return from_dict(cls.Params, params, where=f"observation.types.{name}")
 
 
 @register_observation("scan")
@@ -90,12 +100,11 @@ class ScanObservation(ObservationType):
 
     @dataclass(frozen=True)
     class Params:
-        sectors: int = 0
+        sectors: int = num(0, ge=0, le=MAX_BEAMS, unit="sectors")
         """Min-pool the beams into this many sectors; 0 keeps every beam."""
 
         def __post_init__(self) -> None:
-            if self.sectors < 0:
-                raise ValueError(f"sectors must be >= 0, got {self.sectors}")
+            validate(self, "observation.types.scan", recursive=False)
 
     def __init__(self, env: ObservedState, params: Params) -> None:
         super().__init__(env, params)
@@ -125,12 +134,11 @@ class GoalObservation(ObservationType):
 
     @dataclass(frozen=True)
     class Params:
-        max_distance: float = 12.0
+        max_distance: float = num(12.0, ge=0.01, le=MAX_DISTANCE, unit="m")
         """Distance in m that maps to 1.0."""
 
         def __post_init__(self) -> None:
-            if self.max_distance <= 0:
-                raise ValueError(f"max_distance must be > 0 m, got {self.max_distance}")
+            validate(self, "observation.types.goal", recursive=False)
 
     def space(self) -> spaces.Box:
         return spaces.Box(
@@ -156,19 +164,16 @@ class PathObservation(ObservationType):
 
     @dataclass(frozen=True)
     class Params:
-        lookahead: float = 0.6
+        lookahead: float = num(0.6, gt=0, le=100.0, unit="m")
         """How far down the path the subgoal lies, m."""
-        max_distance: float = 20.0
+        max_distance: float = num(20.0, ge=0.01, le=MAX_DISTANCE, unit="m")
         """Path length in m that maps to 1.0."""
         line_of_sight: bool = False
         """Keep the subgoal where the robot can drive straight to it with its radius clear
         (short of a wall end it is coming round), else the plain point down the path."""
 
         def __post_init__(self) -> None:
-            if self.lookahead <= 0:
-                raise ValueError(f"lookahead must be > 0 m, got {self.lookahead}")
-            if self.max_distance <= 0:
-                raise ValueError(f"max_distance must be > 0 m, got {self.max_distance}")
+            validate(self, "observation.types.path", recursive=False)
 
     def space(self) -> spaces.Box:
         return spaces.Box(
@@ -272,24 +277,21 @@ class PedestrianObservation(ObservationType):
 
     @dataclass(frozen=True)
     class Params:
-        k: int = 4
+        k: int = num(4, ge=1, le=MAX_PEDESTRIANS, unit="rows")
         """Rows (nearest pedestrians) in the observation."""
-        max_range: float = 6.0
+        max_range: float = num(6.0, ge=0.01, le=MAX_DISTANCE, unit="m")
         """Tracking range in m; pedestrians farther away are not reported."""
-        max_speed: float = 2.0
+        max_speed: float = num(2.0, ge=0.01, le=100.0, unit="m/s")
         """Speed in m/s that maps to 1.0."""
-        position_noise: float = 0.0
+        position_noise: float = num(0.0, ge=0, le=10.0, unit="m")
         """Std of Gaussian position noise in m."""
-        velocity_noise: float = 0.0
+        velocity_noise: float = num(0.0, ge=0, le=10.0, unit="m/s")
         """Std of Gaussian velocity noise in m/s."""
-        miss_prob: float = 0.0
+        miss_prob: float = num(0.0, ge=0, lt=1.0)
         """Probability that a pedestrian in range is not detected this step."""
 
         def __post_init__(self) -> None:
-            if self.k < 1 or self.max_range <= 0 or self.max_speed <= 0:
-                raise ValueError("need k >= 1, max_range > 0 m and max_speed > 0 m/s")
-            if min(self.position_noise, self.velocity_noise) < 0 or not 0 <= self.miss_prob < 1:
-                raise ValueError("noise must be >= 0 and miss_prob in [0, 1)")
+            validate(self, "observation.types.pedestrians", recursive=False)
 
     def space(self) -> spaces.Box:
         # Noise may push a value past the bounds; it is clipped back into them.
@@ -340,14 +342,13 @@ class LocalMapObservation(ObservationType):
 
     @dataclass(frozen=True)
     class Params:
-        size: int = 64
+        size: int = num(64, ge=8, le=MAX_LOCAL_MAP_SIZE, unit="cells")
         """Cells per side."""
-        extent: float = 1.5
+        extent: float = num(1.5, ge=0.01, le=MAX_DISTANCE, unit="m")
         """Metres from the robot to each edge (the paper's 1.5 m)."""
 
         def __post_init__(self) -> None:
-            if self.size < 8 or self.extent <= 0:
-                raise ValueError("local_map needs size >= 8 cells and extent > 0 m")
+            validate(self, "observation.types.local_map", recursive=False)
 
     def __init__(self, env: ObservedState, params: Params) -> None:
         super().__init__(env, params)

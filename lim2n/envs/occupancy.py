@@ -22,16 +22,23 @@ space (no start, goal or pedestrian there; the laser and the collision check tre
 obstacle). A scale value below 100 is free, as Nav2's static costmap layer takes it.
 :meth:`OccupancyGrid.segments` outlines the blocked cells as straight runs of cell edges, so
 the exact segment caster of :mod:`lim2n.envs.lidar` sees the grid as it is.
+
+The YAML file is read through :func:`lim2n.config.load_yaml`; the image is refused, naming the
+file, when it is over :data:`MAX_IMAGE_BYTES`, has more than :data:`MAX_GRID_CELLS` pixels or
+is not an image Pillow can decode, and the grid when it is more than :data:`MAX_MAP_SIDE` m a
+side or its origin lies more than :data:`MAX_COORDINATE` m out.
 """
 
 from __future__ import annotations
 
 import math
+import reprlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from lim2n.config import ConfigError, check_keys, load_yaml
 from lim2n.envs.types import FloatArray
@@ -40,6 +47,35 @@ NAV2_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free
 """The fields of a Nav2 ``map_server`` YAML file."""
 MODES = ("trinary", "scale", "raw")
 OCCUPIED, FREE, UNKNOWN = 100, 0, -1
+
+MAX_MAP_SIDE = 200.0
+"""The longest side in m a map may have (a grid's extent, a map file's ``size`` or bounds)."""
+MAX_COORDINATE = 100_000.0
+"""How far in m from the map frame's origin any coordinate of a map, a pose or a constraint
+may lie: a map that far out is a mistake, and float precision suffers beyond it."""
+MAX_GRID_CELLS = 4000 * 4000
+"""The most cells (image pixels) an occupancy grid may have: a 200 m square at 5 cm."""
+MAX_IMAGE_BYTES = 64 * 1024 * 1024
+"""The largest map image file read."""
+MIN_RESOLUTION = 0.001
+"""The finest grid resolution in m per cell."""
+
+
+_BRIEF = reprlib.Repr()
+_BRIEF.maxlevel, _BRIEF.maxlist, _BRIEF.maxtuple, _BRIEF.maxdict = 2, 4, 4, 4
+_BRIEF.maxstring, _BRIEF.maxother, _BRIEF.maxlong = 60, 60, 40
+
+
+def brief(value: Any) -> str:
+    """A short ``repr`` of ``value`` for a message: a few levels and items of it, and never
+    the whole of a nested value (a YAML alias bomb shares one list a billion times over)."""
+    return _BRIEF.repr(value)
+
+
+def path_words(path: str | Path) -> str:
+    """A file's name for a message, quoted: whole, unless it is too long to be a real one."""
+    text = str(path)
+    return repr(text if len(text) <= 500 else f"{text[:250]}...{text[-100:]}")
 
 
 class GridError(ConfigError):
@@ -61,10 +97,26 @@ class OccupancyGrid:
     def __post_init__(self) -> None:
         if self.cells.ndim != 2 or self.cells.size == 0:
             raise GridError(f"{self.source}: the grid must be a non-empty 2-D array")
-        if not (math.isfinite(self.resolution) and self.resolution > 0):
-            raise GridError(f"{self.source}: resolution must be > 0 m, got {self.resolution}")
-        if not all(math.isfinite(v) for v in self.origin):
-            raise GridError(f"{self.source}: origin must be finite, got {self.origin}")
+        if self.cells.size > MAX_GRID_CELLS:
+            raise GridError(
+                f"{self.source}: {self.cols} x {self.rows} cells is more than the "
+                f"{MAX_GRID_CELLS:,} cells a grid may have"
+            )
+        if not (math.isfinite(self.resolution) and self.resolution >= MIN_RESOLUTION):
+            raise GridError(
+                f"{self.source}: resolution must be >= {MIN_RESOLUTION:g} m, got {self.resolution}"
+            )
+        if not all(math.isfinite(v) and abs(v) <= MAX_COORDINATE for v in self.origin):
+            raise GridError(
+                f"{self.source}: origin must be finite and within {MAX_COORDINATE:g} m of 0, "
+                f"got {self.origin}"
+            )
+        if self.width > MAX_MAP_SIDE or self.height > MAX_MAP_SIDE:
+            raise GridError(
+                f"{self.source}: the grid is {self.width:g} x {self.height:g} m "
+                f"({self.cols} x {self.rows} cells of {self.resolution:g} m); a map may be at "
+                f"most {MAX_MAP_SIDE:g} m a side"
+            )
 
     @property
     def rows(self) -> int:
@@ -127,6 +179,11 @@ class OccupancyGrid:
     ) -> OccupancyGrid:
         """A grid from a ``nav_msgs/OccupancyGrid``'s ``data`` (row-major, row 0 at the
         bottom), ``info.width``/``info.height`` cells and ``info.origin``'s position."""
+        if width * height > MAX_GRID_CELLS:
+            raise GridError(
+                f"{source}: {width} x {height} cells is more than the {MAX_GRID_CELLS:,} "
+                "cells a grid may have"
+            )
         arr = np.asarray(data, dtype=np.int16).reshape(-1)
         if arr.size != width * height:
             raise GridError(
@@ -139,8 +196,7 @@ class OccupancyGrid:
     def load(cls, path: str | Path) -> OccupancyGrid:
         """Read a Nav2 ``map_server`` YAML file and its image."""
         p = Path(path)
-        data = load_yaml(p)
-        return cls.from_nav2(data, p.parent, str(p))
+        return cls.from_nav2(read_yaml(p), p.parent, str(p))
 
     @classmethod
     def from_nav2(cls, data: Any, folder: Path, source: str) -> OccupancyGrid:
@@ -154,7 +210,7 @@ class OccupancyGrid:
         resolution = _number(data["resolution"], f"{source}: resolution")
         origin = data["origin"]
         if not isinstance(origin, list | tuple) or len(origin) not in (2, 3):
-            raise GridError(f"{source}: origin: expected [x, y, yaw], got {origin!r}")
+            raise GridError(f"{source}: origin: expected [x, y, yaw], got {brief(origin)}")
         ox, oy, *rest = (_number(v, f"{source}: origin") for v in origin)
         if rest and abs(rest[0]) > 1e-9:
             # Nav2's costmaps ignore a map's yaw; taking it silently would misplace everything.
@@ -163,11 +219,13 @@ class OccupancyGrid:
                 "save the map with yaw 0"
             )
         mode = data.get("mode", "trinary")
-        if mode not in MODES:
-            raise GridError(f"{source}: mode: expected one of {', '.join(MODES)}, got {mode!r}")
+        if not isinstance(mode, str) or mode not in MODES:
+            raise GridError(
+                f"{source}: mode: expected one of {', '.join(MODES)}, got {brief(mode)}"
+            )
         negate = data.get("negate", 0)
-        if negate not in (0, 1, True, False):
-            raise GridError(f"{source}: negate: expected 0 or 1, got {negate!r}")
+        if not isinstance(negate, int | float) or negate not in (0, 1):
+            raise GridError(f"{source}: negate: expected 0 or 1, got {brief(negate)}")
         occ_th = _number(data.get("occupied_thresh", 0.65), f"{source}: occupied_thresh")
         free_th = _number(data.get("free_thresh", 0.25), f"{source}: free_thresh")
         if not 0.0 <= free_th < occ_th <= 1.0:
@@ -176,8 +234,12 @@ class OccupancyGrid:
                 f"and {occ_th}"
             )
         image = data["image"]
-        if not isinstance(image, str) or not image:
-            raise GridError(f"{source}: image: expected a file name, got {image!r}")
+        if not isinstance(image, str) or not image or "\0" in image:
+            raise GridError(f"{source}: image: expected a file name, got {brief(image)}")
+        if resolution < MIN_RESOLUTION:
+            raise GridError(
+                f"{source}: resolution must be >= {MIN_RESOLUTION:g} m per cell, got {resolution:g}"
+            )
         img_path = Path(image) if Path(image).is_absolute() else folder / image
         shade, alpha = _read_image(img_path, source)
         cells = nav2_cells(shade, alpha, mode, bool(negate), occ_th, free_th)
@@ -219,10 +281,23 @@ def _read_image(path: Path, source: str) -> tuple[FloatArray, FloatArray | None]
     """Pixel shades (mean of the colour channels) and alpha, each in [0, 1]."""
     from PIL import Image, UnidentifiedImageError
 
-    if not path.is_file():
-        raise GridError(f"{source}: image {str(path)!r}: no such file")
+    if not is_file(path):
+        raise GridError(f"{source}: image {path_words(path)}: no such file")
+    size = path.stat().st_size
+    if size > MAX_IMAGE_BYTES:
+        raise GridError(
+            f"{source}: image {path_words(path)}: {size:,} bytes is larger than the "
+            f"{MAX_IMAGE_BYTES:,} bytes a map image may have"
+        )
     try:
         with Image.open(path) as img:
+            cols, rows = img.size
+            if cols * rows > MAX_GRID_CELLS:
+                # Refused from the header, before the pixels are decoded into memory.
+                raise GridError(
+                    f"{source}: image {path_words(path)} has {cols} x {rows} pixels, more than the "
+                    f"{MAX_GRID_CELLS:,} cells a grid may have"
+                )
             img.load()
             mode = img.mode
             if mode in ("I;16", "I;16B", "I;16L", "I"):
@@ -233,8 +308,16 @@ def _read_image(path: Path, source: str) -> tuple[FloatArray, FloatArray | None]
                 return np.clip(np.asarray(img, dtype=np.float64), 0.0, 1.0), None
             has_alpha = mode in ("LA", "RGBA", "PA") or "transparency" in img.info
             rgba = np.asarray(img.convert("RGBA"), dtype=np.float64) / 255.0
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise GridError(f"{source}: image {str(path)!r} cannot be read: {exc}") from exc
+    except GridError:
+        raise
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError, EOFError) as exc:
+        raise GridError(f"{source}: image {path_words(path)} cannot be read: {exc}") from exc
+    except Exception as exc:
+        # Pillow's decoders may raise almost anything on a corrupt file (struct.error,
+        # IndexError, DecompressionBombError, ...): still a file that cannot be read.
+        raise GridError(
+            f"{source}: image {path_words(path)} cannot be read: {type(exc).__name__}: {exc}"
+        ) from exc
     shade = rgba[..., :3].mean(axis=-1)
     return shade, (rgba[..., 3] if has_alpha else None)
 
@@ -275,9 +358,36 @@ def _runs(mask: np.ndarray) -> list[tuple[int, np.ndarray, np.ndarray]]:
 
 
 def _number(v: Any, where: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise GridError(f"{where}: expected a finite number, got {v!r}")
-    return float(v)
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise GridError(f"{where}: expected a finite number, got {brief(v)}")
+    try:
+        x = float(v)
+    except OverflowError:
+        x = math.inf
+    if not math.isfinite(x):
+        raise GridError(f"{where}: expected a finite number, got {brief(v)}")
+    return x
+
+
+def read_yaml(path: Path, error: type[ConfigError] = GridError) -> Any:
+    """A map's YAML file through :func:`lim2n.config.load_yaml`, every refusal an ``error``
+    naming the file."""
+    try:
+        return load_yaml(path)
+    except ConfigError as exc:
+        raise error(str(exc)) from exc
+    except yaml.YAMLError as exc:
+        # The reader refuses control characters before load_yaml's own guard runs.
+        raise error(f"{path}: not valid YAML: {exc}") from None
+
+
+def is_file(path: Path) -> bool:
+    """Whether ``path`` is a regular file; False, not an error, for a name the system refuses
+    (too long, a NUL byte)."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
 
 
 def is_nav2_map(data: Any) -> bool:
@@ -287,12 +397,21 @@ def is_nav2_map(data: Any) -> bool:
 
 __all__ = [
     "FREE",
+    "MAX_COORDINATE",
+    "MAX_GRID_CELLS",
+    "MAX_IMAGE_BYTES",
+    "MAX_MAP_SIDE",
+    "MIN_RESOLUTION",
     "MODES",
     "NAV2_KEYS",
     "OCCUPIED",
     "UNKNOWN",
     "GridError",
     "OccupancyGrid",
+    "brief",
+    "is_file",
     "is_nav2_map",
     "nav2_cells",
+    "path_words",
+    "read_yaml",
 ]

@@ -9,21 +9,33 @@ is what the ``pedestrians`` observation gives; the disc is the body the robot mu
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
-from lim2n.config import check_keys
+from lim2n.config import ConfigError, check_keys, num, validate
 from lim2n.envs.orca import OrcaCrowd, segments_to_obstacles
 from lim2n.envs.pedestrian_model import PedestrianBatch, PedestrianModel
 from lim2n.envs.sfm import SocialForceModel, SocialForceParams
 from lim2n.envs.types import FloatArray
+from lim2n.errors import OptionError
 
 if TYPE_CHECKING:
     from lim2n.envs.world import World
 
 PedPolicy = Literal["sfm", "orca"]
+MAX_PEDESTRIANS = 200
+"""The most random pedestrians an episode may have: placing and stepping a crowd costs time
+that grows with the square of its size."""
+MAX_SPEED = 5.0
+"""The fastest a pedestrian may walk, in m/s (a sprint is about 7; a walk 1.4)."""
+MAX_PEDESTRIAN_ID = 2**31 - 1
+"""The largest id a placed pedestrian may have (ids are kept as 64-bit integers, and the
+random pedestrians' ids count on from the largest)."""
+MAX_ROUTE = 1000
+"""The most goals a placed pedestrian's route may have."""
 _WALL_SLACK = 1.0
 """m walked before a grid map's nearby walls are gathered again (see Crowd._walls_near)."""
 
@@ -32,64 +44,61 @@ _WALL_SLACK = 1.0
 class OrcaConfig:
     """ORCA (van den Berg et al. 2011) settings, passed to RVO2."""
 
-    time_horizon: float = 2.0
+    time_horizon: float = num(2.0, ge=0.01, le=60.0, unit="s")
     """s over which ORCA keeps agents collision-free with each other."""
-    time_horizon_obst: float = 1.0
+    time_horizon_obst: float = num(1.0, ge=0.01, le=60.0, unit="s")
     """s over which ORCA keeps agents clear of obstacles."""
-    neighbor_dist: float = 3.0
+    neighbor_dist: float = num(3.0, gt=0, le=100.0, unit="m")
     """m within which other agents are considered."""
-    max_neighbors: int = 10
+    max_neighbors: int = num(10, ge=0, le=MAX_PEDESTRIANS)
+    """How many nearest agents each ORCA agent considers."""
+
+    def __post_init__(self) -> None:
+        validate(self, "pedestrians.orca", recursive=False)
 
 
 @dataclass(frozen=True)
 class PedestrianConfig:
     """The simulated crowd (the paper trains with four; its Pedestrian Scenario has three)."""
 
-    count: int = 4
+    count: int = num(4, ge=0, le=MAX_PEDESTRIANS)
     """Random pedestrians per episode (0 for none); reset options may place others."""
-    orca_fraction: float = 0.5
+    orca_fraction: float = num(0.5, ge=0, le=1.0)
     """Share of random pedestrians driven by ORCA; the rest follow the Social Force Model."""
-    radius: float = 0.25
+    radius: float = num(0.25, ge=0.05, le=1.5, unit="m")
     """Body disc radius in m (shoulder half-width)."""
-    preferred_speed: float = 0.8
+    preferred_speed: float = num(0.8, ge=0, le=MAX_SPEED, unit="m/s")
     """Mean preferred walking speed in m/s (indoors, unhurried)."""
-    speed_std: float = 0.15
+    speed_std: float = num(0.15, ge=0, le=MAX_SPEED, unit="m/s")
     """Spread of preferred speeds in m/s (Gaussian, clipped to ``speed_range``)."""
-    speed_range: tuple[float, float] = (0.4, 1.3)
+    speed_range: tuple[float, float] = num((0.4, 1.3), ge=0, le=MAX_SPEED, unit="m/s")
+    """[min, max] preferred speed in m/s."""
     see_robot: bool = True
     """Pedestrians avoid the robot (false: CrowdNav's "invisible robot" setting)."""
-    orca_robot_margin: float = 0.3
+    orca_robot_margin: float = num(0.3, ge=0, le=5.0, unit="m")
     """Extra radius in m that ORCA pedestrians see around the robot. RVO2 leaves half of
     every avoidance to the other agent, and the robot does not reciprocate, so with plain
     RVO2 (0) an ORCA walker brushes even a robot that stands still; people do not. The
     default keeps such a walker about 0.3 m off a standing robot."""
-    goal_tolerance: float = 0.4
+    goal_tolerance: float = num(0.4, gt=0, le=10.0, unit="m")
     """m from a goal at which a pedestrian takes its next goal."""
-    goal_timeout: float = 30.0
+    goal_timeout: float = num(30.0, ge=0.1, le=3600.0, unit="s")
     """s after which a pedestrian that has not reached its goal takes a new one."""
-    spawn_distance: float = 1.5
+    spawn_distance: float = num(1.5, ge=0, le=100.0, unit="m")
     """Least distance in m between a random pedestrian's start and the robot's start."""
-    personal_space: float = 0.5
+    personal_space: float = num(0.5, ge=0, le=10.0, unit="m")
     """Gap in m between robot and pedestrian bodies below which ``info`` flags an intrusion."""
     sfm: SocialForceParams = field(default_factory=SocialForceParams)
     orca: OrcaConfig = field(default_factory=OrcaConfig)
 
     def __post_init__(self) -> None:
-        if self.count < 0:
-            raise ValueError(f"pedestrians.count must be >= 0, got {self.count}")
-        if self.orca_robot_margin < 0:
-            raise ValueError(
-                f"pedestrians.orca_robot_margin must be >= 0 m, got {self.orca_robot_margin}"
-            )
-        if not 0.0 <= self.orca_fraction <= 1.0:
-            raise ValueError(f"orca_fraction must be in [0, 1], got {self.orca_fraction}")
+        validate(self, "pedestrians", recursive=False)
         lo, hi = self.speed_range
-        if not 0 <= lo <= hi:
-            raise ValueError(
-                f"speed_range must be [min, max] m/s with 0 <= min <= max, got {[lo, hi]}"
+        if not lo <= hi:
+            raise ConfigError(
+                f"pedestrians.speed_range: must be [min, max] m/s with 0 <= min <= max, "
+                f"got {[lo, hi]}"
             )
-        if self.radius <= 0 or self.goal_tolerance <= 0 or self.goal_timeout <= 0:
-            raise ValueError("pedestrians radius, goal_tolerance and goal_timeout must be > 0")
 
 
 @dataclass
@@ -108,45 +117,74 @@ class PedestrianSpec:
 
     @classmethod
     def from_dict(cls, data: Any, where: str) -> PedestrianSpec:
-        """Validate a plain dict; errors name ``where`` and the field."""
+        """Validate a plain dict; errors (:class:`~lim2n.errors.OptionError`) name ``where``
+        and the field."""
         known = {"id", "name", "position", "goal", "route", "policy", "speed", "loop"}
         if not isinstance(data, dict):
-            raise ValueError(f"{where}: expected a mapping with id and position, got {data!r}")
-        check_keys(data, known, where, ValueError, "field")
+            raise OptionError(f"{where}: expected a mapping with id and position, got {data!r}")
+        check_keys(data, known, where, OptionError, "field")
         pid = data.get("id")
         if not isinstance(pid, int) or isinstance(pid, bool):
-            raise ValueError(f"{where}.id: expected an integer, got {pid!r}")
+            raise OptionError(f"{where}.id: expected an integer, got {pid!r}")
+        if not 0 <= pid <= MAX_PEDESTRIAN_ID:
+            raise OptionError(
+                f"{where}.id: {pid} is out of range; ids are 0 to {MAX_PEDESTRIAN_ID}"
+            )
         if "position" not in data:
-            raise ValueError(f"{where}: missing position: [x, y] (m)")
-        route = [data["goal"]] if "goal" in data else list(data.get("route") or [])
+            raise OptionError(f"{where}: missing position: [x, y] (m)")
         if "goal" in data and "route" in data:
-            raise ValueError(f"{where}: give goal or route, not both")
+            raise OptionError(f"{where}: give goal or route, not both")
+        raw = data.get("route")
+        if "route" in data and raw is not None and not isinstance(raw, list | tuple):
+            raise OptionError(f"{where}.route: expected a list of [x, y] goals, got {raw!r}")
+        route = [data["goal"]] if "goal" in data else list(raw or [])
+        if len(route) > MAX_ROUTE:
+            raise OptionError(f"{where}.route: {len(route)} goals, at most {MAX_ROUTE}")
         policy = data.get("policy", "sfm")
         if policy not in ("sfm", "orca"):
-            raise ValueError(f"{where}.policy: expected 'sfm' or 'orca', got {policy!r}")
+            raise OptionError(f"{where}.policy: expected 'sfm' or 'orca', got {policy!r}")
         speed = data.get("speed")
         if speed is not None and (
-            isinstance(speed, bool) or not isinstance(speed, int | float) or not 0 <= speed < 5
+            isinstance(speed, bool)
+            or not isinstance(speed, int | float)
+            or not 0 <= speed <= MAX_SPEED
         ):
-            raise ValueError(f"{where}.speed: expected a speed in m/s in [0, 5), got {speed!r}")
+            raise OptionError(
+                f"{where}.speed: expected a speed in m/s in [0, {MAX_SPEED:g}], got {speed!r}"
+            )
+        name = data.get("name", "")
+        if not isinstance(name, str):
+            raise OptionError(f"{where}.name: expected a string, got {name!r}")
+        loop = data.get("loop", True)
+        if not isinstance(loop, bool):
+            raise OptionError(f"{where}.loop: expected true or false, got {loop!r}")
         return cls(
             id=pid,
             position=_xy(data["position"], f"{where}.position"),
             route=[_xy(p, f"{where}.route[{i}]") for i, p in enumerate(route)],
             policy=policy,
             speed=None if speed is None else float(speed),
-            name=str(data.get("name", "")),
-            loop=bool(data.get("loop", True)),
+            name=name,
+            loop=loop,
         )
 
 
 def _xy(value: Any, where: str) -> FloatArray:
+    """``[x, y]``: two finite real numbers (not bools, not strings), as an array."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if not (
+        isinstance(value, list | tuple)
+        and len(value) == 2
+        and all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in value)
+    ):
+        raise OptionError(f"{where}: expected two finite numbers [x, y] in m, got {value!r}")
     try:
-        arr = np.asarray(value, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}: expected [x, y] in m, got {value!r}") from exc
-    if arr.shape[0] != 2 or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{where}: expected two finite numbers [x, y] in m, got {value!r}")
+        arr = np.array([float(value[0]), float(value[1])], dtype=np.float64)
+    except OverflowError:
+        arr = np.full(2, np.inf)
+    if not np.all(np.isfinite(arr)):
+        raise OptionError(f"{where}: expected two finite numbers [x, y] in m, got {value!r}")
     return arr
 
 
@@ -240,17 +278,29 @@ class Crowd:
         specs = specs or []
         ids = [s.id for s in specs]
         if len(set(ids)) != len(ids):
-            raise ValueError(f"reset option pedestrians: ids must be unique, got {ids}")
+            raise OptionError(f"reset option pedestrians: ids must be unique, got {ids}")
+        if len(specs) > MAX_PEDESTRIANS:
+            raise OptionError(
+                f"reset option pedestrians: {len(specs)} people, at most {MAX_PEDESTRIANS}"
+            )
         n = len(specs) + cfg.count
         self._clear(n)
         clearance = cfg.radius + 0.05
+        x0, y0, x1, y1 = world.map.bounds
         for i, s in enumerate(specs):
             if not world.is_free(s.position, cfg.radius):
-                raise ValueError(
+                raise OptionError(
                     f"reset option pedestrians[{i}] (id {s.id}): position "
                     f"{s.position.round(3).tolist()} is not free space for a pedestrian of "
                     f"radius {cfg.radius} m"
                 )
+            for k, goal in enumerate(s.route):
+                if not (x0 <= goal[0] <= x1 and y0 <= goal[1] <= y1):
+                    raise OptionError(
+                        f"reset option pedestrians[{i}].route[{k}] (id {s.id}): "
+                        f"{goal.round(3).tolist()} is off the map, which spans x {x0:g} to "
+                        f"{x1:g} m and y {y0:g} to {y1:g} m"
+                    )
             self.positions[i] = s.position
             self.ids[i] = s.id
             self.names[i] = s.name

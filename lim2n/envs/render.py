@@ -11,6 +11,8 @@ from typing import TYPE_CHECKING
 import cv2
 import numpy as np
 
+from lim2n.config import ConfigError
+
 if TYPE_CHECKING:
     from lim2n.envs.config import RenderConfig
     from lim2n.envs.state import RenderState
@@ -39,6 +41,27 @@ VIP = (0, 200, 200)
 ORCA_PEDESTRIAN = (170, 90, 200)
 
 
+MAX_FRAME_PIXELS = 4096 * 4096
+"""The most pixels a frame may have (48 MiB of RGB): a bigger map needs a smaller
+``render.pixels_per_metre``."""
+
+
+def frame_size(width: float, height: float, pixels_per_metre: float) -> tuple[int, int]:
+    """The ``(width, height)`` in pixels of a frame of a ``width`` x ``height`` m map, at least
+    one pixel each; refused with a :class:`ConfigError` naming ``render.pixels_per_metre``
+    when it has more than :data:`MAX_FRAME_PIXELS` pixels."""
+    w = max(1, round(width * pixels_per_metre))
+    h = max(1, round(height * pixels_per_metre))
+    if w * h > MAX_FRAME_PIXELS:
+        most = math.sqrt(MAX_FRAME_PIXELS / (width * height))
+        raise ConfigError(
+            f"render.pixels_per_metre: {pixels_per_metre:g} px/m draws the {width:g} x "
+            f"{height:g} m map as {w} x {h} pixels, more than the {MAX_FRAME_PIXELS:,} a frame "
+            f"may have; use at most {math.floor(most * 10) / 10:g} px/m"
+        )
+    return w, h
+
+
 class Renderer:
     """Draws frames of one world; the static background is drawn once per episode layout."""
 
@@ -46,10 +69,7 @@ class Renderer:
         self.world = world
         self.config = config
         self.scale = config.pixels_per_metre
-        self.size = (
-            round(world.map.width * self.scale),
-            round(world.map.height * self.scale),
-        )
+        self.size = frame_size(world.map.width, world.map.height, self.scale)
         self._layout_id = -1
         self._background = np.zeros((self.size[1], self.size[0], 3), np.uint8)
 

@@ -9,6 +9,7 @@ from typing import Literal
 import numpy as np
 from gymnasium import spaces
 
+from lim2n.config import ConfigError, num, validate
 from lim2n.envs.types import FloatArray
 
 
@@ -24,29 +25,30 @@ class RobotConfig:
 
     kind: Literal["unicycle", "holonomic"] = "unicycle"
     """``unicycle``: action (v, w); ``holonomic``: action (vx, vy, w) in the robot frame."""
-    radius: float = 0.2
+    radius: float = num(0.2, gt=0, le=2.0, unit="m")
     """Footprint radius in m."""
-    v_max: float = 0.6
+    v_max: float = num(0.6, gt=0, le=10.0, unit="m/s")
     """Top forward speed in m/s."""
-    v_min: float = 0.0
+    v_min: float = num(0.0, ge=-10.0, le=0.0, unit="m/s")
     """Slowest forward speed in m/s; below 0 allows reversing (at most v_max backwards)."""
-    vy_max: float = 0.4
+    vy_max: float = num(0.4, gt=0, le=10.0, unit="m/s")
     """Top sideways speed in m/s (holonomic only)."""
-    w_max: float = 1.5
+    w_max: float = num(1.5, gt=0, le=20.0, unit="rad/s")
     """Top turn rate in rad/s."""
-    a_max: float = 1.5
+    a_max: float = num(1.5, gt=0, le=100.0, unit="m/s^2")
     """Linear acceleration limit in m/s^2 (on the planar velocity vector when holonomic)."""
-    alpha_max: float = 4.0
+    alpha_max: float = num(4.0, gt=0, le=100.0, unit="rad/s^2")
     """Angular acceleration limit in rad/s^2."""
 
     def __post_init__(self) -> None:
         if self.kind not in ROBOT_KINDS:
-            raise ValueError(f"robot.kind must be one of {sorted(ROBOT_KINDS)}, got {self.kind!r}")
-        for name in ("radius", "v_max", "vy_max", "w_max", "a_max", "alpha_max"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"robot.{name} must be > 0, got {getattr(self, name)}")
+            raise ConfigError(f"robot.kind must be one of {sorted(ROBOT_KINDS)}, got {self.kind!r}")
+        validate(self, "robot", recursive=False)
         if not -self.v_max <= self.v_min <= 0:
-            raise ValueError(f"robot.v_min must be in [-v_max, 0] m/s, got {self.v_min}")
+            raise ConfigError(
+                f"robot.v_min must be in [-v_max, 0] m/s, [{-self.v_max:g}, 0] with robot.v_max "
+                f"{self.v_max:g}; got {self.v_min}"
+            )
 
 
 class UnicycleRobot:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from lim2n.config import ConfigError, check_keys, load_yaml
+from lim2n.config import ConfigError, Range, check_keys, load_yaml, num, validate
 from lim2n.envs.config import EnvConfig
 from lim2n.envs.constraints import (
     Constraint,
@@ -28,8 +28,11 @@ from lim2n.envs.constraints import (
     via_from,
 )
 from lim2n.envs.nav_env import NavEnv
+from lim2n.envs.pedestrians import MAX_PEDESTRIANS
 
 SCENARIOS_DIR = Path(__file__).with_suffix("")
+MAX_EPISODES = 10_000
+"""The most episodes a scenario may ask of each test."""
 
 
 @dataclass(frozen=True)
@@ -59,8 +62,12 @@ class Scenario:
     map: str
     tests: tuple[BenchmarkTest, ...]
     pedestrians: tuple[dict[str, Any], ...] = ()
-    episodes: int = 10
+    episodes: int = num(10, ge=1, le=MAX_EPISODES, unit="episodes")
+    """Episodes of each test (the paper's ten repetitions)."""
     source: str = ""
+
+    def __post_init__(self) -> None:
+        validate(self, recursive=False)
 
     def test(self, test_id: int | str) -> BenchmarkTest:
         """The test with id ``test_id`` (1..6, "follow", "guide")."""
@@ -95,14 +102,27 @@ class Scenario:
         peds = data.get("pedestrians") or []
         if not isinstance(peds, list):
             raise ConfigError(f"{where}: pedestrians must be a list")
-        return cls(
-            name=str(data.get("name") or path.stem),
-            map=str(data.get("map", "apartment")),
-            tests=tests,
-            pedestrians=tuple(peds),
-            episodes=int(data.get("episodes", 10)),
-            source=where,
-        )
+        if len(peds) > MAX_PEDESTRIANS:
+            raise ConfigError(
+                f"{where}.pedestrians: {len(peds)} people, at most {MAX_PEDESTRIANS} may walk"
+            )
+        for key in ("name", "map"):
+            if key in data and not isinstance(data[key], str):
+                raise ConfigError(f"{where}.{key}: expected a string, got {data[key]!r}")
+        episodes = data.get("episodes", 10)
+        if isinstance(episodes, bool) or not isinstance(episodes, int):
+            raise ConfigError(f"{where}.episodes: expected an integer, got {episodes!r}")
+        try:
+            return cls(
+                name=str(data.get("name") or path.stem),
+                map=str(data.get("map", "apartment")),
+                tests=tests,
+                pedestrians=tuple(peds),
+                episodes=episodes,
+                source=where,
+            )
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
 
 
 def builtin_scenarios() -> list[str]:
@@ -184,9 +204,16 @@ class BenchmarkEnv(NavEnv):
             world=replace(base.world, map=self.scenario.map),
             pedestrians=replace(base.pedestrians, count=0),
         )
+        for name, value, rng in (
+            ("start_jitter", start_jitter, Range(ge=0, le=1.0, unit="m")),
+            ("heading_jitter", heading_jitter, Range(ge=0, le=math.pi, unit="rad")),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ConfigError(f"{name}: expected a number, got {value!r}")
+            problem = rng.problem(value)
+            if problem is not None:
+                raise ConfigError(f"{name}: {problem}")
         super().__init__(cfg, render_mode)
-        if start_jitter < 0 or heading_jitter < 0:
-            raise ValueError("start_jitter and heading_jitter must be >= 0")
         self.start_jitter = start_jitter
         self.heading_jitter = heading_jitter
 

@@ -10,6 +10,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from lim2n.config import ConfigError, num, validate
 from lim2n.envs.pedestrian_model import PedestrianBatch
 
 FloatArray = npt.NDArray[np.float64]
@@ -84,49 +85,39 @@ class SocialForceParams:
             half a radius.
     """
 
-    tau: float = 0.5
-    ped_strength: float = 8.0
-    ped_range: float = 0.3
-    anisotropy: float = 0.35
-    obstacle_strength: float = 10.0
-    obstacle_range: float = 0.2
-    max_speed_factor: float = 1.3
-    side_bias: float = 0.3
-    arrival_radius: float = 0.5
-    ped_cutoff: float = 2.0
-    obstacle_cutoff: float = 1.5
-    max_substep: float = 0.05
+    tau: float = num(0.5, ge=0.01, le=10.0, unit="s")
+    ped_strength: float = num(8.0, ge=0, le=1000.0, unit="m/s^2")
+    # The decay lengths bound A exp(overlap / B) for the deepest overlap two bodies can have
+    # (3.5 m), so that forces and their squares stay finite.
+    ped_range: float = num(0.3, ge=0.02, le=10.0, unit="m")
+    anisotropy: float = num(0.35, ge=0, le=1.0)
+    obstacle_strength: float = num(10.0, ge=0, le=1000.0, unit="m/s^2")
+    obstacle_range: float = num(0.2, ge=0.02, le=10.0, unit="m")
+    max_speed_factor: float = num(1.3, gt=0, le=10.0)
+    side_bias: float = num(0.3, ge=0, le=10.0)
+    arrival_radius: float = num(0.5, ge=0, le=10.0, unit="m")
+    ped_cutoff: float = num(2.0, ge=0, le=20.0, unit="m")
+    obstacle_cutoff: float = num(1.5, ge=0, le=20.0, unit="m")
+    # At least 1 ms: a step of dt seconds takes dt / max_substep sub-steps.
+    max_substep: float = num(0.05, ge=0.001, le=1.0, unit="s")
 
     def __post_init__(self) -> None:
+        where = "pedestrians.sfm"
         for f in fields(self):
             value = getattr(self, f.name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(
-                    f"SocialForceParams.{f.name} must be a finite number, got {value!r}"
-                )
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or (isinstance(value, float) and not math.isfinite(value))
+            ):
+                raise ConfigError(f"{where}.{f.name} must be a finite number, got {value!r}")
         positive = ("tau", "ped_range", "obstacle_range", "max_substep", "max_speed_factor")
         for name in positive:
             if getattr(self, name) <= 0.0:
-                raise ValueError(
-                    f"SocialForceParams.{name} must be > 0, got {getattr(self, name)!r}"
-                )
-        non_negative = (
-            "ped_strength",
-            "obstacle_strength",
-            "side_bias",
-            "arrival_radius",
-            "ped_cutoff",
-            "obstacle_cutoff",
-        )
-        for name in non_negative:
-            if getattr(self, name) < 0.0:
-                raise ValueError(
-                    f"SocialForceParams.{name} must be >= 0, got {getattr(self, name)!r}"
-                )
+                raise ConfigError(f"{where}.{name} must be > 0, got {getattr(self, name)!r}")
         if not 0.0 <= self.anisotropy <= 1.0:
-            raise ValueError(
-                f"SocialForceParams.anisotropy must lie in [0, 1], got {self.anisotropy!r}"
-            )
+            raise ConfigError(f"{where}.anisotropy must lie in [0, 1], got {self.anisotropy!r}")
+        validate(self, where, recursive=False)
 
 
 class ForceComponents(NamedTuple):

@@ -27,6 +27,12 @@ Laser-visible objects, walls and the grid's occupied and unknown cells are what 
 sees and the robot collides with; objects with ``laser_visible: false`` (carpets, puddles)
 and regions are on the map but invisible to the laser and are not obstacles to the physics.
 On an occupancy map a laser-visible object is already in the grid, so it only names a place.
+
+Every file is read through :func:`lim2n.config.load_yaml` (a byte cap, UTF-8, alias and depth
+limits), and every error is a :class:`MapError` naming the file, the entry and the field:
+names are strings, objects and regions have distinct names and people distinct names and ids
+(in 0..:data:`MAX_ID`), coordinates are finite and within :data:`MAX_COORDINATE` m, a wall has
+no zero-length piece, and the map is at most :data:`MAX_MAP_SIDE` m a side.
 """
 
 from __future__ import annotations
@@ -41,9 +47,22 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from lim2n.config import ConfigError, check_keys, load_yaml
-from lim2n.envs.occupancy import GridError, OccupancyGrid, is_nav2_map
+from lim2n.config import ConfigError, check_keys
+from lim2n.envs.occupancy import (
+    MAX_COORDINATE,
+    MAX_MAP_SIDE,
+    GridError,
+    OccupancyGrid,
+    brief,
+    is_file,
+    is_nav2_map,
+    path_words,
+    read_yaml,
+)
 from lim2n.envs.types import FloatArray
+
+MAX_ID = 2**31 - 1
+"""The largest id of a person on a map or a pedestrian in an episode (ids are 0..MAX_ID)."""
 
 
 def polygon_segments(points: FloatArray) -> FloatArray:
@@ -148,23 +167,43 @@ class StaticMap:
         x0, y0, x1, y1 = self.bounds
         return x0 <= x <= x1 and y0 <= y <= y1
 
+    def extent(self) -> str:
+        """The map's rectangle for messages: ``0..10 x 0..8 m``."""
+        x0, y0, x1, y1 = self.bounds
+        return f"{x0:g}..{x1:g} x {y0:g}..{y1:g} m"
+
+    def obstacle_at(self, x: float, y: float) -> str | None:
+        """What static obstacle map point (x, y) lies inside, in words (``"object 'box'"``,
+        ``"an occupied cell"``, ``"unknown space"``), or None where there is none (walls are
+        lines: nothing lies inside one)."""
+        if self.grid is not None:
+            cell = self.grid.cell_of(x, y)
+            if cell is not None:
+                value = int(self.grid.cells[cell])
+                if value >= 100:
+                    return "an occupied cell of the occupancy grid"
+                if value < 0:
+                    return "unknown space of the occupancy grid"
+            return None
+        here = shapely.Point(x, y)
+        for o in self.objects:
+            if o.laser_visible and o.shape.covers(here):
+                return f"object {o.name!r}"
+        return None
+
     @classmethod
     def load(cls, name_or_path: str | Path) -> StaticMap:
         """Load a built-in map by name (see :func:`builtin_maps`), a map YAML file or a Nav2
         ``map_server`` YAML file by path."""
         p = Path(name_or_path)
-        if p.suffix not in (".yaml", ".yml") and (MAPS_DIR / f"{name_or_path}.yaml").is_file():
+        if p.suffix not in (".yaml", ".yml") and is_file(MAPS_DIR / f"{name_or_path}.yaml"):
             p = MAPS_DIR / f"{name_or_path}.yaml"
-        if not p.is_file():
+        if not is_file(p):
             raise MapError(
-                f"map {str(name_or_path)!r}: no such file and no built-in map of that name "
-                f"(built-in: {', '.join(builtin_maps())})"
+                f"map {path_words(name_or_path)}: no such file and no built-in map of that "
+                f"name (built-in: {', '.join(builtin_maps())})"
             )
-        try:
-            data = load_yaml(p)
-        except ConfigError as exc:
-            raise MapError(str(exc)) from exc
-        return cls.from_dict(data, source=str(p))
+        return cls.from_dict(read_yaml(p, MapError), source=str(p))
 
     @classmethod
     def from_grid(cls, grid: OccupancyGrid, name: str = "", **named: Any) -> StaticMap:
@@ -188,11 +227,11 @@ class StaticMap:
                 ref = data["occupancy"]
                 if not isinstance(ref, str):
                     raise MapError(
-                        f"{source}: occupancy: expected a Nav2 map YAML path, got {ref!r}"
+                        f"{source}: occupancy: expected a Nav2 map YAML path, got {brief(ref)}"
                     )
                 path = Path(ref) if Path(ref).is_absolute() else folder / ref
-                if not path.is_file():
-                    raise MapError(f"{source}: occupancy: {str(path)!r}: no such file")
+                if not is_file(path):
+                    raise MapError(f"{source}: occupancy: {path_words(path)}: no such file")
                 grid = OccupancyGrid.load(path)
         except GridError as exc:
             raise MapError(str(exc)) from exc
@@ -200,8 +239,16 @@ class StaticMap:
             raise MapError(f"{source}: a map file must be a mapping with 'size' and 'objects'")
         known = {"name", "size", "walls", "objects", "regions", "people", "occupancy", "resolution"}
         check_keys(data, known, source, MapError, "top-level key")
+        name = data.get("name")
+        if name is not None and not isinstance(name, str):
+            raise MapError(f"{source}: name: expected a string, got {brief(name)}")
+        if "resolution" in data:
+            # Read by earlier map files, unused now: still checked, so no junk hides in it.
+            res = _number(data["resolution"], f"{source}: resolution")
+            if res <= 0:
+                raise MapError(f"{source}: resolution must be > 0 m, got {res:g}")
         walls = [
-            _points(wall, f"{source}: walls[{i}]", min_points=2)
+            _wall(wall, f"{source}: walls[{i}]")
             for i, wall in enumerate(_entries(data, "walls", source))
         ]
         objects = [
@@ -233,16 +280,9 @@ class StaticMap:
                 _check_inside(
                     thing.polygon, origin, width, height, f"{source}: {kind}[{i}] ({thing.name})"
                 )
-        people = []
-        for i, entry in enumerate(_entries(data, "people", source)):
-            where = f"{source}: people[{i}]"
-            if not isinstance(entry, dict) or set(entry) - {"name", "id"} or "id" not in entry:
-                raise MapError(f"{where}: expected {{name: str, id: int}}, got {entry!r}")
-            if not isinstance(entry["id"], int) or isinstance(entry["id"], bool):
-                raise MapError(f"{where}.id: expected an integer, got {entry['id']!r}")
-            people.append(Person(name=str(entry.get("name", "")), id=entry["id"]))
+        people = _people(_entries(data, "people", source), source)
         return cls(
-            name=str(data.get("name") or Path(source).stem),
+            name=str(name or Path(source).stem),
             width=width,
             height=height,
             walls=tuple(walls),
@@ -298,24 +338,70 @@ def builtin_maps() -> list[str]:
     return sorted(p.stem for p in MAPS_DIR.glob("*.yaml"))
 
 
-def _number(v: Any, where: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise MapError(f"{where}: expected a finite number, got {v!r}")
-    return float(v)
+def _number(v: Any, where: str, limit: float = MAX_COORDINATE) -> float:
+    """A finite number within ``limit`` in magnitude (YAML's ints and floats, not bools)."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise MapError(f"{where}: expected a finite number, got {brief(v)}")
+    try:
+        x = float(v)
+    except OverflowError:
+        x = math.inf
+    if not math.isfinite(x) or abs(x) > limit:
+        raise MapError(f"{where}: expected a finite number within {limit:g} of 0, got {brief(v)}")
+    return x
 
 
 def _pair(v: Any, where: str) -> tuple[float, float]:
     if not isinstance(v, list | tuple) or len(v) != 2:
-        raise MapError(f"{where}: expected [x, y], got {v!r}")
+        raise MapError(f"{where}: expected [x, y], got {brief(v)}")
     return _number(v[0], where), _number(v[1], where)
 
 
 def _points(v: Any, where: str, min_points: int) -> FloatArray:
     if not isinstance(v, list | tuple) or len(v) < min_points:
         raise MapError(
-            f"{where}: expected a list of at least {min_points} [x, y] points, got {v!r}"
+            f"{where}: expected a list of at least {min_points} [x, y] points, got {brief(v)}"
         )
     return np.array([_pair(p, f"{where}[{i}]") for i, p in enumerate(v)], dtype=np.float64)
+
+
+def _wall(v: Any, where: str) -> FloatArray:
+    """An open polyline of at least 2 points with no zero-length piece."""
+    pts = _points(v, where, min_points=2)
+    same = np.flatnonzero(np.all(pts[1:] == pts[:-1], axis=1))
+    if same.size:
+        i = int(same[0]) + 1
+        x, y = pts[i]
+        raise MapError(
+            f"{where}[{i}]: point ({x:g}, {y:g}) repeats the point before it: a wall piece "
+            "needs two different ends"
+        )
+    return pts
+
+
+def _people(entries: list[Any], source: str) -> list[Person]:
+    """The map's people: ``{name, id}`` each, distinct ids and names."""
+    people: list[Person] = []
+    ids: dict[int, str] = {}
+    names: dict[str, str] = {}
+    for i, entry in enumerate(entries):
+        where = f"{source}: people[{i}]"
+        if not isinstance(entry, dict) or set(entry) - {"name", "id"} or "id" not in entry:
+            raise MapError(f"{where}: expected {{name: str, id: int}}, got {brief(entry)}")
+        pid, name = entry["id"], entry.get("name", "")
+        if not isinstance(pid, int) or isinstance(pid, bool) or not 0 <= pid <= MAX_ID:
+            raise MapError(f"{where}.id: expected an integer in 0..{MAX_ID}, got {brief(pid)}")
+        if not isinstance(name, str):
+            raise MapError(f"{where}.name: expected a string, got {brief(name)}")
+        if pid in ids:
+            raise MapError(f"{where}: id {pid} is used twice ({ids[pid]})")
+        if name and name in names:
+            raise MapError(f"{where}: name {name!r} is used twice ({names[name]})")
+        ids[pid] = where
+        if name:
+            names[name] = where
+        people.append(Person(name=name, id=pid))
+    return people
 
 
 def _check_inside(
@@ -349,7 +435,25 @@ def _extent(
     objects: list[MapObject],
     regions: list[Region],
 ) -> tuple[tuple[float, float], float, float]:
-    """``(origin, width, height)`` of the map's rectangle."""
+    """``(origin, width, height)`` of the map's rectangle, at most :data:`MAX_MAP_SIDE` m a
+    side."""
+    origin, width, height = _rectangle(data, source, grid, walls, objects, regions)
+    if width > MAX_MAP_SIDE or height > MAX_MAP_SIDE:
+        raise MapError(
+            f"{source}: the map is {width:g} x {height:g} m; a map may be at most "
+            f"{MAX_MAP_SIDE:g} m a side"
+        )
+    return origin, width, height
+
+
+def _rectangle(
+    data: dict[str, Any],
+    source: str,
+    grid: OccupancyGrid | None,
+    walls: list[FloatArray],
+    objects: list[MapObject],
+    regions: list[Region],
+) -> tuple[tuple[float, float], float, float]:
     if "size" in data:
         if grid is not None:
             raise MapError(f"{source}: size: an occupancy map's size is its grid's; drop 'size'")
@@ -377,7 +481,9 @@ def _extent(
 
 
 def _entries(data: dict[str, Any], key: str, source: str) -> list[Any]:
-    value = data.get(key) or []
+    value = data.get(key)
+    if value is None:
+        return []
     if not isinstance(value, list):
         raise MapError(f"{source}: {key}: expected a list, got {type(value).__name__}")
     return value
@@ -418,11 +524,13 @@ def _named(entry: Any, where: str, known: set[str]) -> tuple[str, str, tuple[str
     check_keys(entry, known, where, MapError, "field")
     name = entry.get("name")
     if not isinstance(name, str) or not name.strip():
-        raise MapError(f"{where}: 'name' must be a non-empty string, got {name!r}")
+        raise MapError(f"{where}: 'name' must be a non-empty string, got {brief(name)}")
     where = f"{where} ({name})"
-    aliases = entry.get("aliases") or []
+    aliases = entry.get("aliases")
+    if aliases is None:
+        aliases = []
     if not isinstance(aliases, list) or not all(isinstance(a, str) for a in aliases):
-        raise MapError(f"{where}.aliases: expected a list of strings, got {aliases!r}")
+        raise MapError(f"{where}.aliases: expected a list of strings, got {brief(aliases)}")
     return name, where, tuple(aliases)
 
 
@@ -439,7 +547,7 @@ def _map_object(entry: Any, where: str) -> MapObject:
     name, where, aliases = _named(entry, where, known)
     visible = entry.get("laser_visible", True)
     if not isinstance(visible, bool):
-        raise MapError(f"{where}.laser_visible: expected true or false, got {visible!r}")
+        raise MapError(f"{where}.laser_visible: expected true or false, got {brief(visible)}")
     pts, center, size, yaw = _area(entry, where)
     return MapObject(
         name=name,

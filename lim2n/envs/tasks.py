@@ -21,8 +21,10 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from lim2n.config import ConfigError, num, validate
 from lim2n.envs.constraints import Mission, ViaPoint
 from lim2n.envs.types import FloatArray
+from lim2n.errors import OptionError
 
 if TYPE_CHECKING:
     from lim2n.envs.state import TaskState
@@ -32,42 +34,49 @@ if TYPE_CHECKING:
 class TaskConfig:
     """Distances and thresholds of the three task modes (m unless noted)."""
 
-    via_radius: float = 0.5
+    via_radius: float = num(0.5, gt=0, le=10.0, unit="m")
     """A via point counts as passed within this distance."""
-    via_reach: float = 0.25
+    via_reach: float = num(0.25, ge=0.01, le=10.0, unit="m")
     """g^t moves on from a via point once the robot is this close to it, or inside
     ``via_radius`` and no longer closing in (its closest approach there). Aiming closer than
     the passing radius leaves room for a point the parser placed a little off the object.
     A point with a smaller radius is reached at its radius."""
-    follow_band: tuple[float, float] = (0.8, 1.5)
+    follow_band: tuple[float, float] = num((0.8, 1.5), gt=0, le=20.0, unit="m")
     """Robot–VIP centre distance that counts as following well."""
-    follow_distance: float = 1.1
+    follow_distance: float = num(1.1, gt=0, le=20.0, unit="m")
     """Where g^t sits behind the VIP, along the line from the VIP to the robot."""
-    follow_success_fraction: float = 0.6
+    follow_success_fraction: float = num(0.6, gt=0, le=1.0)
     """Share of steps in the band a following episode needs to succeed."""
-    vip_arrival: float = 0.6
+    vip_arrival: float = num(0.6, gt=0, le=10.0, unit="m")
     """The VIP has reached its destination within this distance."""
-    guide_near: float = 1.2
+    guide_near: float = num(1.2, gt=0, le=20.0, unit="m")
     """Robot–VIP distance under which the robot leads toward the goal."""
-    guide_far: float = 2.5
+    guide_far: float = num(2.5, gt=0, le=50.0, unit="m")
     """Robot–VIP distance over which the robot turns back for the VIP."""
-    vip_follow_range: float = 2.0
+    vip_follow_range: float = num(2.0, gt=0, le=50.0, unit="m")
     """The guided VIP walks after the robot while it is this close, else it stops."""
-    guide_arrival: float = 1.5
+    guide_arrival: float = num(1.5, gt=0, le=10.0, unit="m")
     """The guided VIP counts as arrived within this distance of the goal."""
 
     def __post_init__(self) -> None:
-        lo, hi = self.follow_band
-        if not 0 < lo < hi:
-            raise ValueError(f"follow_band must be [near, far] with 0 < near < far, got {[lo, hi]}")
-        if not lo <= self.follow_distance <= hi:
-            raise ValueError(f"follow_distance {self.follow_distance} must lie in follow_band")
-        if not 0 < self.guide_near < self.guide_far:
-            raise ValueError("need 0 < guide_near < guide_far")
-        if not 0 < self.follow_success_fraction <= 1:
-            raise ValueError("follow_success_fraction must be in (0, 1]")
         if not self.via_reach > 0:
-            raise ValueError(f"via_reach must be > 0, got {self.via_reach}")
+            raise ConfigError(f"task.via_reach must be > 0 m, got {self.via_reach}")
+        validate(self, "task", recursive=False)
+        lo, hi = self.follow_band
+        if not lo < hi:
+            raise ConfigError(
+                f"task.follow_band: must be [near, far] with 0 < near < far m, got {[lo, hi]}"
+            )
+        if not lo <= self.follow_distance <= hi:
+            raise ConfigError(
+                f"task.follow_distance: {self.follow_distance} m must lie in task.follow_band "
+                f"{[lo, hi]}"
+            )
+        if not self.guide_near < self.guide_far:
+            raise ConfigError(
+                f"task.guide_near and task.guide_far: need guide_near < guide_far, got "
+                f"{self.guide_near} and {self.guide_far} m"
+            )
 
 
 class TaskMode:
@@ -87,7 +96,7 @@ class TaskMode:
             try:
                 self.vip_slot = env.crowd.index_of(mission.vip)
             except KeyError as exc:
-                raise ValueError(
+                raise OptionError(
                     f"mission names VIP {mission.vip}, but no pedestrian has that id "
                     f"(ids: {env.crowd.ids.tolist()}); place it with reset(options="
                     f"{{'pedestrians': [{{'id': {mission.vip}, 'position': [x, y]}}]}})"

@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 from numba import njit
 
+from lim2n.config import ConfigError, num, validate
 from lim2n.envs.geometry import (
     SegmentIndex,
     indexed_within,
@@ -36,6 +37,12 @@ from lim2n.envs.static_map import (
 )
 from lim2n.envs.types import FloatArray
 
+MAX_MAP_SIDE = 200.0
+"""The widest and tallest map in m the world rasterises (a large office floor is 100 m)."""
+MAX_RASTER_CELLS = 25_000_000
+"""The most raster cells a world may have (200 x 125 m at 0.05 m): each reset copies, draws
+and distance-transforms the raster."""
+
 
 class FreeSpaceError(RuntimeError):
     """No free point meets a :meth:`World.sample_free` request (clearance, distance)."""
@@ -47,47 +54,62 @@ class WorldConfig:
 
     map: str = "apartment"
     """Built-in map name, path to a map YAML file, or path to a Nav2 ``map_server`` YAML."""
-    resolution: float = 0.05
+    resolution: float = num(0.05, ge=0.001, le=1.0, unit="m")
     """Raster cell size in m (occupancy, free-space sampling)."""
-    num_squares: int = 2
+    num_squares: int = num(2, ge=0, le=100)
     """Random square obstacles per episode (the paper uses two)."""
-    square_size: tuple[float, float] = (0.3, 0.7)
+    square_size: tuple[float, float] = num((0.3, 0.7), gt=0, le=20.0, unit="m")
     """Range of square side lengths in m."""
-    num_segments: int = 4
+    num_segments: int = num(4, ge=0, le=100)
     """Random line-segment obstacles per episode (the paper uses four)."""
-    segment_length: tuple[float, float] = (0.5, 1.5)
+    segment_length: tuple[float, float] = num((0.5, 1.5), gt=0, le=20.0, unit="m")
     """Range of segment lengths in m."""
-    obstacle_gap: float = 0.6
+    obstacle_gap: float = num(0.6, ge=0, le=10.0, unit="m")
     """Least free gap in m between a random obstacle and any other obstacle, so that the
     randomisation narrows passages without sealing them."""
-    start_goal_min_distance: float = 3.0
+    start_goal_min_distance: float = num(3.0, ge=0, le=2 * MAX_MAP_SIDE, unit="m")
     """Least straight-line distance in m between start and goal."""
-    spawn_clearance: float = 0.15
+    spawn_clearance: float = num(0.15, ge=0, le=10.0, unit="m")
     """Extra free space in m beyond the robot radius around start and goal."""
-    detour_goals: float = 0.0
+    detour_goals: float = num(0.0, ge=0, le=1.0)
     """Share of random goals drawn as the longest detour: of ``detour_candidates`` reachable
     goals, the one whose path from the start is longest against the straight line (round a
     wall end, into a pocket). Most uniform goals are in plain sight; this trains the turns."""
-    detour_candidates: int = 8
+    detour_candidates: int = num(8, ge=1, le=100)
+    """Reachable goals a detour goal is picked from."""
 
     def __post_init__(self) -> None:
-        if self.resolution <= 0:
-            raise ValueError(f"resolution must be > 0 m, got {self.resolution}")
         if not 0.0 <= self.detour_goals <= 1.0:
-            raise ValueError(f"detour_goals must be in [0, 1], got {self.detour_goals}")
-        if self.detour_candidates < 1:
-            raise ValueError(f"detour_candidates must be >= 1, got {self.detour_candidates}")
-        for name in ("num_squares", "num_segments"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+            raise ConfigError(f"world.detour_goals must be in [0, 1], got {self.detour_goals}")
+        validate(self, "world", recursive=False)
         for name in ("square_size", "segment_length"):
             lo, hi = getattr(self, name)
-            if not 0 < lo <= hi:
-                raise ValueError(f"{name} must be [min, max] with 0 < min <= max m, got {[lo, hi]}")
-        if self.obstacle_gap < 0 or self.spawn_clearance < 0 or self.start_goal_min_distance < 0:
-            raise ValueError(
-                "obstacle_gap, spawn_clearance and start_goal_min_distance must be >= 0"
-            )
+            if not lo <= hi:
+                raise ConfigError(
+                    f"world.{name}: must be [min, max] with 0 < min <= max m, got {[lo, hi]}"
+                )
+
+
+def check_extent(static_map: StaticMap, resolution: float) -> None:
+    """Refuse a map wider or taller than :data:`MAX_MAP_SIDE`, or one whose raster at
+    ``resolution`` would have more than :data:`MAX_RASTER_CELLS` cells, before any of it is
+    drawn: the raster, its distance transform and the free-space labels all scale with it."""
+    w, h = static_map.width, static_map.height
+    if not (
+        math.isfinite(w) and math.isfinite(h) and 0 < w <= MAX_MAP_SIDE and 0 < h <= MAX_MAP_SIDE
+    ):
+        raise ConfigError(
+            f"world.map: map {static_map.name!r} is {w:g} x {h:g} m; a map may be at most "
+            f"{MAX_MAP_SIDE:g} m a side"
+        )
+    cells = math.ceil(h / resolution) * math.ceil(w / resolution)
+    if cells > MAX_RASTER_CELLS:
+        least = math.sqrt(w * h / MAX_RASTER_CELLS)
+        raise ConfigError(
+            f"world.resolution: {resolution:g} m on map {static_map.name!r} ({w:g} x {h:g} m) "
+            f"makes {cells:,} raster cells, more than the {MAX_RASTER_CELLS:,} allowed; use a "
+            f"resolution of at least {math.ceil(least * 1000) / 1000:g} m"
+        )
 
 
 @dataclass
@@ -125,6 +147,7 @@ class World:
         self.config = config or WorldConfig()
         self.map = static_map or StaticMap.load(self.config.map)
         res = self.config.resolution
+        check_extent(self.map, res)
         m = self.map
         self.origin: tuple[float, float] = m.origin
         """Map-frame coordinates of the raster's lower-left corner (the map's), in m."""

@@ -1,5 +1,5 @@
-"""Real-robot bridges: the policy's observation from real data, the control loop, a ROS 2 node
-and recorded-bag replay.
+"""Real-robot bridges: the policy's observation from real data, the control loop with its
+safety stop, a ROS 2 node and recorded-bag replay.
 
 The pure-Python parts are imported here; :mod:`lim2n.hw.ros_node` (needs a ROS 2 install)
 and :mod:`lim2n.hw.replay` (needs ``pip install 'lim2n[hw]'``) are imported on use.
@@ -15,6 +15,7 @@ from lim2n.hw.observation import (
     NotReady,
     ScanResampler,
 )
+from lim2n.hw.safety import SafetyStop
 
 __all__ = [
     "BridgeController",
@@ -27,6 +28,7 @@ __all__ = [
     "NotReady",
     "Odometry",
     "Persons",
+    "SafetyStop",
     "ScanResampler",
     "controller_for",
 ]

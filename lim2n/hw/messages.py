@@ -3,7 +3,10 @@
 Both carry the same field names, so these converters read attributes and import no ROS:
 ``sensor_msgs/LaserScan``, ``nav_msgs/Odometry``, ``nav_msgs/OccupancyGrid`` (the robot's
 map on ``/map``), ``geometry_msgs/PoseArray`` and SPENCER's
-``spencer_tracking_msgs/TrackedPersons``.
+``spencer_tracking_msgs/TrackedPersons``. A message that is not what its converter reads
+(a missing field, a value that is no number, lengths that disagree) is a
+:class:`~lim2n.hw.observation.BridgeError` naming the message type and what was wrong;
+NaN values pass through to the adapter, which refuses them by name.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import numpy as np
 from lim2n.envs.occupancy import GridError, OccupancyGrid
 from lim2n.envs.static_map import StaticMap
 from lim2n.envs.types import FloatArray
-from lim2n.hw.observation import BridgeError, LaserScanData
+from lim2n.hw.observation import BridgeError, LaserScanData, NonFiniteInput
 
 
 @dataclass(frozen=True)
@@ -45,9 +48,18 @@ class Persons:
     ids: np.ndarray | None = None
 
 
-def yaw_of(q: Any) -> float:
-    """The yaw in rad of a ``geometry_msgs/Quaternion`` (x, y, z, w)."""
+BAD_FIELDS = (AttributeError, TypeError, ValueError, OverflowError)
+"""What reading a message that lacks a field or holds a non-number in one raises."""
+
+
+def yaw_of(q: Any, what: str = "orientation") -> float:
+    """The yaw in rad of a ``geometry_msgs/Quaternion`` (x, y, z, w); a quaternion that is
+    not finite or is all zeros is no rotation: a :class:`BridgeError` naming ``what``."""
     x, y, z, w = float(q.x), float(q.y), float(q.z), float(q.w)
+    if not all(math.isfinite(v) for v in (x, y, z, w)):
+        raise NonFiniteInput(f"{what} quaternion ({x:g}, {y:g}, {z:g}, {w:g}) is not finite")
+    if x * x + y * y + z * z + w * w < 1e-12:
+        raise BridgeError(f"{what} quaternion is all zeros, not a rotation")
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
@@ -59,18 +71,39 @@ def stamp_seconds(header: Any) -> float:
     return float(st.secs) + 1e-9 * float(st.nsecs)
 
 
-def scan_from_msg(msg: Any) -> LaserScanData:
-    """A ``sensor_msgs/LaserScan`` as :class:`LaserScanData`."""
+def header_stamp(msg: Any) -> float | None:
+    """The header stamp of ``msg`` in s; None when it has no header or the stamp is unset
+    (0), which is then not checked."""
+    header = getattr(msg, "header", None)
+    if header is None:
+        return None
     try:
-        return LaserScanData(
-            np.asarray(msg.ranges, dtype=np.float64),
-            float(msg.angle_min),
-            float(msg.angle_increment),
-            float(msg.range_min),
-            float(msg.range_max),
+        t = stamp_seconds(header)
+    except BAD_FIELDS as exc:
+        raise BridgeError(f"message header stamp cannot be read: {exc}") from None
+    return None if t == 0.0 else t
+
+
+def scan_from_msg(msg: Any) -> LaserScanData:
+    """A ``sensor_msgs/LaserScan`` as :class:`LaserScanData` (``angle_max`` and non-empty
+    ``intensities`` must agree with the ranges)."""
+    try:
+        with np.errstate(invalid="ignore", over="ignore"):
+            ranges = np.asarray(msg.ranges, dtype=np.float64).reshape(-1)
+        angle_min, angle_increment = float(msg.angle_min), float(msg.angle_increment)
+        range_min, range_max = float(msg.range_min), float(msg.range_max)
+        angle_max = getattr(msg, "angle_max", None)
+        angle_max = None if angle_max is None else float(angle_max)
+        intensities = getattr(msg, "intensities", None)
+        n_int = 0 if intensities is None else len(intensities)
+    except BAD_FIELDS as exc:
+        raise BridgeError(f"not a sensor_msgs/LaserScan: {exc}") from None
+    if n_int and n_int != ranges.shape[0]:
+        raise BridgeError(
+            f"scan has {ranges.shape[0]} ranges but {n_int} intensities; a LaserScan has one "
+            "intensity per range, or none"
         )
-    except AttributeError as exc:
-        raise BridgeError(f"not a sensor_msgs/LaserScan: {exc}") from exc
+    return LaserScanData(ranges, angle_min, angle_increment, range_min, range_max, angle_max)
 
 
 def odometry_from_msg(msg: Any) -> Odometry:
@@ -82,13 +115,15 @@ def odometry_from_msg(msg: Any) -> Odometry:
         return Odometry(
             float(p.position.x),
             float(p.position.y),
-            yaw_of(p.orientation),
+            yaw_of(p.orientation, "odometry orientation"),
             float(t.linear.x),
             float(t.linear.y),
             float(t.angular.z),
         )
-    except AttributeError as exc:
-        raise BridgeError(f"not a nav_msgs/Odometry: {exc}") from exc
+    except BridgeError:
+        raise
+    except BAD_FIELDS as exc:
+        raise BridgeError(f"not a nav_msgs/Odometry: {exc}") from None
 
 
 def map_from_msg(msg: Any, source: str = "/map") -> StaticMap:
@@ -97,7 +132,7 @@ def map_from_msg(msg: Any, source: str = "/map") -> StaticMap:
     try:
         info = msg.info
         origin = info.origin
-        yaw = yaw_of(origin.orientation)
+        yaw = yaw_of(origin.orientation, f"{source}: map origin")
         grid = OccupancyGrid.from_ros(
             msg.data,
             int(info.width),
@@ -106,10 +141,12 @@ def map_from_msg(msg: Any, source: str = "/map") -> StaticMap:
             (float(origin.position.x), float(origin.position.y)),
             source,
         )
-    except AttributeError as exc:
-        raise BridgeError(f"{source}: not a nav_msgs/OccupancyGrid: {exc}") from exc
+    except BridgeError:
+        raise
     except GridError as exc:
         raise BridgeError(str(exc)) from exc
+    except BAD_FIELDS as exc:
+        raise BridgeError(f"{source}: not a nav_msgs/OccupancyGrid: {exc}") from None
     if abs(math.remainder(yaw, math.tau)) > 1e-6:
         # Nav2's costmaps ignore a map's yaw; taking it silently would misplace everything.
         raise BridgeError(
@@ -123,24 +160,25 @@ def persons_from_tracked(msg: Any) -> Persons:
     """SPENCER ``TrackedPersons``: each track's id, position and velocity."""
     try:
         tracks = list(msg.tracks)
-        pos = [(t.pose.pose.position.x, t.pose.pose.position.y) for t in tracks]
-        vel = [(t.twist.twist.linear.x, t.twist.twist.linear.y) for t in tracks]
+        pos = [(float(t.pose.pose.position.x), float(t.pose.pose.position.y)) for t in tracks]
+        vel = [(float(t.twist.twist.linear.x), float(t.twist.twist.linear.y)) for t in tracks]
         ids = [int(t.track_id) for t in tracks]
-    except AttributeError as exc:
-        raise BridgeError(f"not a spencer_tracking_msgs/TrackedPersons: {exc}") from exc
+        id_array = np.asarray(ids, dtype=np.int64)
+    except BAD_FIELDS as exc:
+        raise BridgeError(f"not a spencer_tracking_msgs/TrackedPersons: {exc}") from None
     return Persons(
         np.asarray(pos, dtype=np.float64).reshape(-1, 2),
         np.asarray(vel, dtype=np.float64).reshape(-1, 2),
-        np.asarray(ids, dtype=np.int64),
+        id_array,
     )
 
 
 def persons_from_pose_array(msg: Any) -> Persons:
     """A ``geometry_msgs/PoseArray`` of person positions (no ids, no velocities)."""
     try:
-        pos = [(p.position.x, p.position.y) for p in msg.poses]
-    except AttributeError as exc:
-        raise BridgeError(f"not a geometry_msgs/PoseArray: {exc}") from exc
+        pos = [(float(p.position.x), float(p.position.y)) for p in msg.poses]
+    except BAD_FIELDS as exc:
+        raise BridgeError(f"not a geometry_msgs/PoseArray: {exc}") from None
     return Persons(np.asarray(pos, dtype=np.float64).reshape(-1, 2))
 
 

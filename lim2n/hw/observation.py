@@ -20,6 +20,30 @@ names (a simulated apartment, not where the robot is): it is not ready, and
 :meth:`NavEnvAdapter.require_map` says how to give one; ``map="config"`` asks for the run
 config's map explicitly.
 
+Scans (REP 117). A ``sensor_msgs/LaserScan`` beam is read as REP 117 defines it, never as
+open space unless it says so:
+
+==========================================  ============================================
+beam value                                  read as
+==========================================  ============================================
+``range_min <= r <= range_max``             an echo at ``r``
+``-inf``, or finite ``r < range_min``       too close to measure: an obstacle at
+(0 and negative values included)            ``range_min``
+``+inf``                                    nothing within ``range_max``: free
+NaN, or finite ``r > range_max``            invalid: no information
+==========================================  ============================================
+
+An invalid beam takes the nearer of its two valid neighbours (wrapping round on a full-turn
+scan), so a gap in the data never opens free space; with no valid beam at all every beam
+reads ``range_min``. (The safety stop, :mod:`lim2n.hw.safety`, reads a too-close beam as
+0 m: it is somewhere below ``range_min``.) :class:`ScanResampler` keeps the share of
+invalid beams and their widest run ahead, and
+:class:`~lim2n.hw.controller.BridgeController` stops the robot when the scan is not
+trusted (``max_invalid_fraction``, ``max_invalid_gap``). A message whose
+numbers cannot describe a scan (no ranges, a NaN, zero or infinite ``angle_increment``,
+``angle_max`` or the intensities disagreeing with the number of ranges, a fan of more than
+one turn, ``range_max <= range_min``) is refused with a :class:`BridgeError` naming the field.
+
 Example:
     >>> import math, numpy as np
     >>> from lim2n.envs.config import EnvConfig
@@ -42,6 +66,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
+from lim2n.config import parse_json
 from lim2n.envs.config import EnvConfig
 from lim2n.envs.constraints import (
     Constraint,
@@ -57,7 +82,8 @@ from lim2n.envs.static_map import StaticMap
 from lim2n.envs.tasks import TASK_MODES, TaskMode
 from lim2n.envs.types import Array, FloatArray
 from lim2n.envs.world import World
-from lim2n.plan import Plan, PlanError
+from lim2n.errors import InputError
+from lim2n.plan import Plan
 
 if TYPE_CHECKING:
     from lim2n.envs.state import NavState
@@ -73,7 +99,15 @@ MAP_OBSERVATIONS = ("path",)
 """Observation types computed on the robot's map."""
 
 
-class BridgeError(ValueError):
+MAX_SCAN_BEAMS = 100_000
+"""The most ranges a scan may have (the finest scanners give a few thousand)."""
+MAX_PERSONS = 1_000
+"""The most tracked persons one message may carry."""
+MAX_MISSION_CHARS = 1_000_000
+"""The longest mission JSON text read."""
+
+
+class BridgeError(InputError):
     """Real-robot input cannot give an observation; the message says what is wrong."""
 
 
@@ -89,44 +123,153 @@ class NonFiniteInput(BridgeError):
 class LaserScanData:
     """A ``sensor_msgs/LaserScan`` as plain data: beam ``i`` looks at ``angle_min + i *
     angle_increment`` rad in the laser frame (counter-clockwise; a negative increment is a
-    clockwise scanner). Ranges outside ``[range_min, range_max]``, 0, inf and NaN are
-    no-returns, as the ROS message defines them."""
+    clockwise scanner). The ranges are read as REP 117 has them (the module docstring).
+    ``angle_max``, when given, must agree with the number of ranges; a message that cannot
+    describe a scan is a :class:`BridgeError` naming the field."""
 
     ranges: FloatArray
     angle_min: float
     angle_increment: float
     range_min: float = 0.0
     range_max: float = math.inf
+    angle_max: float | None = None
 
     def __post_init__(self) -> None:
         try:
             ranges = np.asarray(self.ranges, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError) as exc:
-            raise BridgeError(f"scan ranges must be numbers, got {self.ranges!r}") from exc
-        if ranges.shape[0] < 1:
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise BridgeError(f"scan ranges must be numbers, got {self.ranges!r:.80}") from exc
+        n = ranges.shape[0]
+        if n < 1:
             raise BridgeError("scan has no ranges")
+        if n > MAX_SCAN_BEAMS:
+            raise BridgeError(f"scan has {n} ranges; at most {MAX_SCAN_BEAMS} are read")
         object.__setattr__(self, "ranges", ranges)
-        for name in ("angle_min", "angle_increment", "range_min"):
-            value = float(getattr(self, name))
-            if not math.isfinite(value):
+        for name in ("angle_min", "angle_increment", "range_min", "range_max", "angle_max"):
+            raw = getattr(self, name)
+            if raw is None:
+                continue
+            try:
+                value = float(raw)
+            except (TypeError, ValueError, OverflowError) as exc:
+                raise BridgeError(f"scan {name} must be a number, got {raw!r:.80}") from exc
+            finite_needed = name != "range_max"
+            if math.isnan(value) or (finite_needed and not math.isfinite(value)):
                 raise NonFiniteInput(f"scan {name} must be finite, got {value}")
             object.__setattr__(self, name, value)
-        if self.angle_increment == 0.0 and ranges.shape[0] > 1:
+        inc = self.angle_increment
+        if inc == 0.0 and n > 1:
             raise BridgeError("scan angle_increment is 0 with more than one beam")
-        if math.isnan(self.range_max):
-            raise NonFiniteInput("scan range_max is NaN")
+        if abs(self.angle_min) > 2 * math.tau:
+            raise BridgeError(
+                f"scan angle_min {self.angle_min:g} rad is not an angle in [-4 pi, 4 pi]"
+            )
+        span = abs(inc) * (n - 1)
+        # One duplicate beam closing a full turn is common; more than a turn is not a scan.
+        if span > math.tau + abs(inc) + 1e-6:
+            raise BridgeError(
+                f"scan spans {span:g} rad ({n} beams of angle_increment {inc:g}): more than one "
+                "turn"
+            )
+        if self.angle_max is not None:
+            end = self.angle_min + inc * (n - 1)
+            slack = max(2 * abs(inc), 0.02 * span, 1e-6)
+            if abs(end - self.angle_max) > slack:
+                raise BridgeError(
+                    f"scan angle_max {self.angle_max:g} rad disagrees with {n} ranges from "
+                    f"angle_min {self.angle_min:g} rad by angle_increment {inc:g} rad (the last "
+                    f"beam is at {end:g} rad)"
+                )
+        if self.range_min < 0.0:
+            raise BridgeError(f"scan range_min must be >= 0 m, got {self.range_min:g}")
+        if not self.range_max > self.range_min:
+            raise BridgeError(
+                f"scan range_max {self.range_max:g} m must be above range_min {self.range_min:g} m"
+            )
+
+    @property
+    def full_turn(self) -> bool:
+        """Whether the beams go all the way round (the first and last are neighbours)."""
+        n = int(self.ranges.shape[0])
+        step = abs(float(self.angle_increment))
+        return step * n >= math.tau - 0.5 * step
+
+
+def rep117(
+    ranges: FloatArray, range_min: float, range_max: float
+) -> tuple[FloatArray, np.ndarray, np.ndarray]:
+    """REP 117 beam semantics: ``(values, invalid, too_close)``. ``values`` holds each echo,
+    ``range_min`` where ``too_close`` (``-inf`` or below ``range_min``), ``inf`` for nothing
+    within ``range_max`` and NaN where ``invalid`` (NaN, or above ``range_max``)."""
+    r = np.asarray(ranges, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        too_close = (r == -np.inf) | (np.isfinite(r) & (r < range_min))
+        echo = np.isfinite(r) & (r >= range_min) & (r <= range_max)
+        free = r == np.inf
+    invalid = ~(too_close | echo | free)
+    values = np.where(echo, r, np.nan)
+    values[too_close] = range_min
+    values[free] = np.inf
+    return values, invalid, too_close
+
+
+def fill_invalid(
+    values: FloatArray, invalid: np.ndarray, full_turn: bool, fallback: float
+) -> FloatArray:
+    """``values`` with each invalid beam set to the nearer of its nearest valid neighbours on
+    either side (round the turn when ``full_turn``); ``fallback`` when no beam is valid."""
+    out = np.array(values, dtype=np.float64)
+    if not invalid.any():
+        return out
+    n = out.shape[0]
+    good = np.flatnonzero(~invalid)
+    if good.size == 0:
+        out[:] = fallback
+        return out
+    idx = np.arange(n)
+    prev = np.maximum.accumulate(np.where(~invalid, idx, -1))
+    nxt = np.minimum.accumulate(np.where(~invalid, idx, n)[::-1])[::-1]
+    if full_turn:
+        prev = np.where(prev < 0, good[-1], prev)
+        nxt = np.where(nxt >= n, good[0], nxt)
+    left = np.where(prev >= 0, out[np.clip(prev, 0, n - 1)], np.inf)
+    right = np.where(nxt < n, out[np.clip(nxt, 0, n - 1)], np.inf)
+    out[invalid] = np.minimum(left, right)[invalid]
+    return out
+
+
+def longest_run(mask: np.ndarray, circular: bool) -> int:
+    """The most consecutive True values in ``mask`` (round the end when ``circular``)."""
+    m = np.asarray(mask, dtype=bool)
+    if not m.any():
+        return 0
+    if m.all():
+        return int(m.shape[0])
+    if circular:
+        m = np.roll(m, -int(np.flatnonzero(~m)[0]))  # start on a False: no run crosses the end
+    edges = np.diff(np.concatenate([[0], m.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return int((ends - starts).max())
 
 
 class ScanResampler:
     """Resample any LaserScan to the policy lidar's beams, min-pooling, so thin obstacles
-    survive: each policy beam takes the nearest valid return among the source beams whose
-    angle falls in its sector (its angle ± half an increment).
+    survive: each policy beam takes the nearest range among the source beams whose angle
+    falls in its sector (its angle ± half an increment), after the REP 117 reading of the
+    module docstring (too close is an obstacle at ``range_min``, an invalid beam the nearer of
+    its valid neighbours).
 
     A sector no source beam falls in (a source sparser than the policy's lidar) takes its
     nearest source beam; a sector outside the source's field of view takes ``unseen_range``
     (default: the policy's ``range_max``, what the simulator reports for "no echo"). A sector
-    whose source beams all lack a return reads ``range_max``. ``laser_yaw`` is the scanner's
-    mounting yaw on the robot in rad (pi for a scanner mounted backwards).
+    whose source beams are all free (``+inf``) reads ``range_max``. ``laser_yaw`` is the
+    scanner's mounting yaw on the robot in rad (pi for a scanner mounted backwards).
+
+    After each call it keeps what the controller's stop rules read: ``valid_fraction``,
+    ``invalid_fraction``, :meth:`widest_invalid`, and the source beams themselves, read and
+    filled (``raw_ranges``, m: ``inf`` free, 0 too close, since that is somewhere below
+    ``range_min``) at their angles in the robot frame (``raw_angles``, rad), and which of them
+    were invalid (``raw_invalid``), for the safety stop.
     """
 
     def __init__(
@@ -138,7 +281,15 @@ class ScanResampler:
         self.laser_yaw = float(laser_yaw)
         self.unseen_range = lidar.range_max if unseen_range is None else float(unseen_range)
         self.valid_fraction = 0.0
-        """Share of source beams with a return in the last scan."""
+        """Share of source beams that saw something (an echo or too close) in the last scan."""
+        self.invalid_fraction = 1.0
+        """Share of source beams that were invalid (NaN or beyond range_max) in the last scan."""
+        self.raw_ranges: FloatArray = np.zeros(0)
+        self.raw_angles: FloatArray = np.zeros(0)
+        self.raw_invalid = np.zeros(0, dtype=bool)
+        self.raw_step = 0.0
+        """Angle between source beams in rad."""
+        self.raw_full_turn = False
         self._layout: tuple[int, float, float] | None = None
         self._sector = np.zeros(0, dtype=np.int64)
         self._fill = np.zeros(0, dtype=np.int64)
@@ -160,13 +311,13 @@ class ScanResampler:
         covered[sector[sector >= 0]] = True
         # Empty sectors: the source beam nearest in angle, if it is within one source step.
         target = cfg.angle_min + t_inc * np.arange(m, dtype=np.float64)
-        gap = np.abs(np.remainder(src[None, :] - target[:, None] + math.pi, 2 * math.pi) - math.pi)
-        nearest = gap.argmin(axis=1)
-        near_ok = gap[np.arange(m), nearest] <= max(abs(inc), 1e-12) * (1 + 1e-9)
+        nearest, gap = _nearest_beam(src, target)
+        near_ok = gap <= max(abs(inc), 1e-12) * (1 + 1e-9)
         self._sector = sector
         self._fill = np.where(~covered & near_ok, nearest, -1)
         self._unseen = ~covered & ~near_ok
         self._layout = (n, angle_min, inc)
+        self.raw_angles = np.remainder(src + math.pi, 2 * math.pi) - math.pi
 
     def __call__(self, scan: LaserScanData) -> FloatArray:
         """The policy-layout ranges in m, in ``[range_min, range_max]`` of the policy lidar."""
@@ -175,10 +326,16 @@ class ScanResampler:
         layout = (r.shape[0], scan.angle_min, scan.angle_increment)
         if layout != self._layout:
             self._plan(*layout)
-        with np.errstate(invalid="ignore"):
-            valid = np.isfinite(r) & (r > 0.0) & (r >= scan.range_min) & (r <= scan.range_max)
-        self.valid_fraction = float(valid.mean())
-        src = np.where(valid, r, np.inf)
+        values, invalid, too_close = rep117(r, scan.range_min, scan.range_max)
+        self.valid_fraction = float(np.mean(too_close | (~invalid & np.isfinite(values))))
+        self.invalid_fraction = float(invalid.mean())
+        full = scan.full_turn
+        # The safety stop reads "too close" as touching (0 m): it is somewhere below
+        # range_min, however large that is; the policy reads it at range_min, as trained.
+        raw = fill_invalid(np.where(too_close, 0.0, values), invalid, full, 0.0)
+        src = np.maximum(raw, scan.range_min)
+        self.raw_ranges, self.raw_invalid = raw, invalid
+        self.raw_step, self.raw_full_turn = abs(scan.angle_increment), full
         out = np.full(cfg.num_beams, np.inf)
         inside = self._sector >= 0
         np.minimum.at(out, self._sector[inside], src[inside])
@@ -188,6 +345,32 @@ class ScanResampler:
         out[self._unseen] = self.unseen_range
         np.clip(out, cfg.range_min, cfg.range_max, out=out)
         return out
+
+    def widest_invalid(self, center: float = 0.0, half_width: float = math.pi) -> float:
+        """The widest run of invalid beams (rad) within ``half_width`` of the robot-frame
+        bearing ``center`` in the last scan: where an obstacle could hide unseen."""
+        if self.raw_invalid.shape[0] == 0:
+            return 0.0
+        rel = np.abs(np.remainder(self.raw_angles - center + math.pi, 2 * math.pi) - math.pi)
+        mask = self.raw_invalid & (rel <= half_width)
+        return longest_run(mask, self.raw_full_turn) * self.raw_step
+
+
+def _nearest_beam(src: FloatArray, target: FloatArray) -> tuple[np.ndarray, FloatArray]:
+    """For each ``target`` angle, the index of the ``src`` angle nearest round the circle
+    (the lowest index on a tie) and its distance in rad; O((n + m) log n), so a scan of
+    many beams cannot cost a beams-by-beams table."""
+    n = src.shape[0]
+    key = np.mod(src, 2 * math.pi)
+    order = np.argsort(key, kind="stable")
+    pos = np.searchsorted(key[order], np.mod(target, 2 * math.pi))
+    # The nearest lies next to the insertion point; two each side cover a beam repeated at
+    # the same angle (the closing beam of a full turn).
+    cand = order[(pos[:, None] + np.arange(-2, 2)[None, :]) % n]
+    gap = np.abs(np.remainder(src[cand] - target[:, None] + math.pi, 2 * math.pi) - math.pi)
+    best = gap.min(axis=1)
+    index = np.where(gap == best[:, None], cand, n).min(axis=1)
+    return index, best
 
 
 class TrackedCrowd:
@@ -276,6 +459,52 @@ def _transform(pose: tuple[float, float, float], xy: FloatArray) -> FloatArray:
     return np.stack(
         [pose[0] + c * xy[:, 0] - s * xy[:, 1], pose[1] + s * xy[:, 0] + c * xy[:, 1]], 1
     )
+
+
+def _finite(what: str, names: tuple[str, ...], values: tuple[Any, ...]) -> tuple[float, ...]:
+    """``values`` as floats, or a :class:`BridgeError` naming the ones that are not finite
+    numbers."""
+    out = []
+    bad = []
+    for name, value in zip(names, values, strict=True):
+        try:
+            f = float(value)
+        except (TypeError, ValueError, OverflowError):
+            raise BridgeError(f"{what} {name} must be a number, got {value!r:.40}") from None
+        if not math.isfinite(f):
+            bad.append(name)
+        out.append(f)
+    if bad:
+        shown = ", ".join(f"{n}={v:g}" for n, v in zip(names, out, strict=True))
+        raise NonFiniteInput(f"{what} {', '.join(bad)} not finite: {shown}")
+    return tuple(out)
+
+
+def _points(what: str, data: Any) -> FloatArray:
+    """``data`` as (k, 2) floats, or a :class:`BridgeError` naming ``what``."""
+    try:
+        arr = np.asarray(data, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise BridgeError(f"{what} must be numbers, [x, y] each") from None
+    if arr.size % 2:
+        raise BridgeError(f"{what} must be [x, y] pairs, got {arr.size} numbers")
+    return arr.reshape(-1, 2)
+
+
+def _ids(data: Any) -> np.ndarray:
+    """Person ids as int64, or a :class:`BridgeError`: whole numbers, each once."""
+    arr = np.asarray(data).reshape(-1)
+    if arr.dtype.kind == "f":
+        if not (np.all(np.isfinite(arr)) and np.all(arr == np.round(arr))):
+            raise BridgeError(f"person ids must be whole numbers, got {arr.tolist()[:10]}")
+    elif arr.dtype.kind not in "iu" and arr.size:
+        raise BridgeError(f"person ids must be whole numbers, got {arr.tolist()[:10]}")
+    if arr.size and (np.abs(arr.astype(np.float64)).max() >= 2.0**62):
+        raise BridgeError("person ids are too large")
+    ids = arr.astype(np.int64)
+    if np.unique(ids).size != ids.size:
+        raise BridgeError(f"person ids repeat: {ids.tolist()[:10]}")
+    return ids
 
 
 def _rotate(yaw: float, v: FloatArray) -> FloatArray:
@@ -419,10 +648,8 @@ class NavEnvAdapter:
 
     def set_map_to_odom(self, x: float, y: float, yaw: float) -> None:
         """The pose of the odometry frame in the map frame (from localisation)."""
-        t = (float(x), float(y), float(yaw))
-        if not all(math.isfinite(v) for v in t):
-            raise NonFiniteInput(f"map->odom transform must be finite, got {t}")
-        self.map_to_odom = t
+        a, b, c = _finite("map->odom transform", ("x", "y", "yaw"), (x, y, yaw))
+        self.map_to_odom = (a, b, c)
 
     def set_mission(
         self,
@@ -432,17 +659,25 @@ class NavEnvAdapter:
         """A new mission: a :class:`Mission`, a ``lim2n parse`` plan (dict or JSON text), with
         its constraints (map frame); ``constraints`` replaces the plan's own when given."""
         try:
+            if isinstance(plan, str):
+                if len(plan) > MAX_MISSION_CHARS:
+                    raise BridgeError(
+                        f"mission: {len(plan):,} characters; at most {MAX_MISSION_CHARS:,} are read"
+                    )
+                plan = parse_json(plan, "mission")  # depth-limited, unlike json.loads
             told_plan = (
                 Plan.of(plan)
                 if isinstance(plan, Mission)
                 else Plan.from_json(plan, "mission", self.config.task.via_radius)
             )
             mission = told_plan.mission()
-        except PlanError as exc:
+            told = told_plan.constraints
+            if constraints is not None:
+                told = constraints_from(constraints, "constraints")
+        except BridgeError:
+            raise
+        except ValueError as exc:  # PlanError, ConfigError, ConstraintError: they name the field
             raise BridgeError(str(exc)) from exc
-        told = told_plan.constraints
-        if constraints is not None:
-            told = constraints_from(constraints, "constraints")
         self.mission = mission
         self.constraints = told
         self._told = RegionSet.of(told)
@@ -464,13 +699,13 @@ class NavEnvAdapter:
     ) -> None:
         """The odometry pose (odom frame, m and rad) and body velocity (forward ``v`` and
         sideways ``vy`` in m/s, turn rate ``w`` in rad/s)."""
-        values = (x, y, yaw, v, w, vy)
-        if not all(math.isfinite(float(a)) for a in values):
-            names = ("x", "y", "yaw", "v", "w", "vy")
-            bad = [n for n, a in zip(names, values, strict=True) if not math.isfinite(float(a))]
-            raise NonFiniteInput(f"odometry {', '.join(bad)} not finite: {values}")
+        x, y, yaw, v, w, vy = _finite(
+            "odometry", ("x", "y", "yaw", "v", "w", "vy"), (x, y, yaw, v, w, vy)
+        )
         t = self.map_to_odom
-        xy = _transform(t, np.array([[float(x), float(y)]]))[0]
+        xy = _transform(t, np.array([[x, y]]))[0]
+        if not np.all(np.isfinite(xy)):
+            raise NonFiniteInput(f"odometry position ({x:g}, {y:g}) m is too far out to place")
         r = self.robot
         r.x, r.y = float(xy[0]), float(xy[1])
         r.theta = math.remainder(float(yaw) + t[2], math.tau)
@@ -492,7 +727,9 @@ class NavEnvAdapter:
         from the change of position since the last update at time ``stamp`` (s)."""
         if frame not in ("robot", "odom"):
             raise BridgeError(f"persons frame must be 'robot' or 'odom', got {frame!r}")
-        pos = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+        pos = _points("person positions", positions)
+        if pos.shape[0] > MAX_PERSONS:
+            raise BridgeError(f"{pos.shape[0]} persons in one message; at most {MAX_PERSONS}")
         if not np.all(np.isfinite(pos)):
             raise NonFiniteInput("a tracked person's position is not finite")
         if frame == "robot":
@@ -504,12 +741,17 @@ class NavEnvAdapter:
         else:
             pose = self.map_to_odom
         world = _transform(pose, pos)
-        now = float(stamp) if stamp is not None else self._memory.time
-        idx = self._associate(world) if ids is None else np.asarray(ids, np.int64).reshape(-1)
+        if not np.all(np.isfinite(world)):
+            raise NonFiniteInput("a tracked person's position is too far out to place")
+        if stamp is not None:
+            (now,) = _finite("persons", ("stamp",), (stamp,))
+        else:
+            now = self._memory.time
+        idx = self._associate(world) if ids is None else _ids(ids)
         if idx.shape[0] != world.shape[0]:
             raise BridgeError(f"{idx.shape[0]} person ids for {world.shape[0]} positions")
         if velocities is not None:
-            vel = np.asarray(velocities, dtype=np.float64).reshape(-1, 2)
+            vel = _points("person velocities", velocities)
             if vel.shape != world.shape or not np.all(np.isfinite(vel)):
                 raise NonFiniteInput("person velocities must be finite, one [vx, vy] per person")
             vel = _rotate(pose[2], vel)

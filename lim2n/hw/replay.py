@@ -10,30 +10,39 @@ policy would have done at each moment, not where it would have gone.
 or a built-in name; ``config``: the one the model's run config names): the ``path`` subgoal
 is computed on it, so a model that observes it needs one.
 
+A bag that cannot be read (truncated, corrupt, not a bag at all), a mission file that is not
+a plan and a topic that is not in the bag are each a :class:`ReplayError`: one line that
+names the file or the option, no traceback. A message in a readable bag that cannot be
+decoded or converted is dropped as the node drops it: the robot stops until a good one.
+
 Needs ``pip install 'lim2n[hw]'`` (rosbags, matplotlib).
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lim2n.config import ConfigError, parse_json, read_text
 from lim2n.envs.static_map import StaticMap
+from lim2n.errors import InputError
 from lim2n.hw.controller import BridgeController, ControllerConfig, controller_for
 from lim2n.hw.messages import (
     PERSON_CONVERTERS,
+    header_stamp,
     odometry_from_msg,
     scan_from_msg,
 )
-from lim2n.hw.observation import BridgeError, Frame
+from lim2n.hw.observation import Frame
 
 SCAN_TYPE = "sensor_msgs/msg/LaserScan"
 ODOM_TYPE = "nav_msgs/msg/Odometry"
@@ -58,11 +67,22 @@ COLUMNS = (
     "vy",
     "w",
     "reason",
+    "safety",
 )
 """CSV columns: time since the bag's start (s), robot pose in map (m, rad), measured speeds,
 g^t (map), distance to it, nearest merged-scan range (m), persons tracked, the bearing of
 the path subgoal the policy saw (rad, left positive; NaN when it observes none or did not
-drive), the command (m/s, m/s, rad/s) and why the robot was stopped (empty while driving)."""
+drive), the command (m/s, m/s, rad/s), why the robot was stopped (empty while driving) and
+why the safety stop zeroed the linear speed of a driving command (empty: it did not)."""
+
+
+class ReplayError(InputError):
+    """A bag, mission or option ``lim2n replay`` cannot use; the message names it."""
+
+
+def _one_line(exc: BaseException) -> str:
+    """``exc``'s message on one line (rosbags quotes YAML errors over several)."""
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 @dataclass
@@ -73,6 +93,8 @@ class ReplayResult:
     plot_path: Path | None
     rows: list[dict[str, Any]] = field(default_factory=list)
     topics: dict[str, str] = field(default_factory=dict)
+    dropped: int = 0
+    """Messages of the bag that could not be decoded (a corrupt record), dropped."""
     """Role (scan, odom, persons) -> topic used."""
     scans: np.ndarray | None = None
     """The merged scans the policy saw, (ticks, beams) in m (NaN before the first scan)."""
@@ -99,25 +121,29 @@ def mission_arg(mission: str | None, goal: Sequence[float] | None) -> dict[str, 
     """The plan from ``--mission`` (a JSON file or JSON text, the ``lim2n parse`` shape) or
     ``--goal x y`` (a goto mission), in the map frame."""
     if (mission is None) == (goal is None):
-        raise ValueError("give exactly one of --mission PLAN.json and --goal X Y")
+        raise ReplayError("give exactly one of --mission PLAN.json and --goal X Y")
     if goal is not None:
         xy = [float(v) for v in goal]
         if len(xy) != 2 or not all(math.isfinite(v) for v in xy):
-            raise ValueError(f"--goal needs two finite numbers X Y (m, map frame), got {goal}")
+            raise ReplayError(f"--goal needs two finite numbers X Y (m, map frame), got {goal}")
         return {"task": "goto", "goal": {"xy": xy}}
     assert mission is not None
-    text = mission
-    path = Path(mission)
-    if not mission.lstrip().startswith("{"):
-        if not path.is_file():
-            raise ValueError(f"--mission {mission}: no such file (or give the JSON itself)")
-        text = path.read_text(encoding="utf-8")
+    if mission.lstrip().startswith("{"):
+        where, text = "--mission", mission
+    else:
+        if not Path(mission).exists():
+            raise ReplayError(f"--mission {mission}: no such file (or give the JSON itself)")
+        try:
+            text = read_text(mission, "mission file")
+        except ConfigError as exc:
+            raise ReplayError(f"--mission {exc}") from None
+        where = f"--mission {mission}"
     try:
-        plan = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"--mission: not valid JSON: {exc}") from exc
+        plan = parse_json(text, where)
+    except ConfigError as exc:
+        raise ReplayError(str(exc)) from None
     if not isinstance(plan, dict):
-        raise ValueError("--mission must hold one JSON object (a lim2n parse plan)")
+        raise ReplayError(f"{where} must hold one JSON object (a lim2n parse plan)")
     return plan
 
 
@@ -125,13 +151,15 @@ def _pick(topics: dict[str, str], wanted: str | None, types: Sequence[str], role
     """The topic for ``role``: the one given, or the only one of a matching type."""
     if wanted is not None:
         if wanted not in topics:
-            raise ValueError(f"{role} topic {wanted!r} is not in the bag; topics: {topics}")
+            raise ReplayError(f"{role} topic {wanted!r} is not in the bag; topics: {topics}")
         if topics[wanted] not in types:
-            raise ValueError(f"{role} topic {wanted!r} has type {topics[wanted]}, not {types}")
+            raise ReplayError(f"{role} topic {wanted!r} has type {topics[wanted]}, not {types}")
         return wanted
     found = [t for t, ty in topics.items() if ty in types]
     if len(found) > 1:
-        raise ValueError(f"the bag has several {role} topics {found}; pick one with --{role}-topic")
+        raise ReplayError(
+            f"the bag has several {role} topics {found}; pick one with --{role}-topic"
+        )
     return found[0] if found else ""
 
 
@@ -153,24 +181,23 @@ def replay(
 ) -> ReplayResult:
     """Replay ``bag`` through ``model``; write ``out/commands.csv`` and ``out/replay.png``.
     ``map`` is the robot's map (see the module docstring); a model that observes the path
-    subgoal is refused without one (:class:`BridgeError`)."""
+    subgoal is refused without one (:class:`~lim2n.hw.observation.BridgeError`); a bag that
+    cannot be read is a :class:`ReplayError` naming it."""
     highlevel, typesys = _import_rosbags()
     bag = Path(bag)
     if not bag.exists():
-        raise ValueError(f"bag {bag}: no such file or folder")
-    cfg = dataclasses.replace(config or ControllerConfig(), persons_frame=persons_frame)
-    ctl = controller_for(model, cfg, laser_yaw=laser_yaw, map_to_odom=map_to_odom, map=map)
-    error = ctl.on_mission(mission)
-    if error:
-        raise ValueError(error)
+        raise ReplayError(f"bag {bag}: no such file or folder")
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     store = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
+    # The bag first: a damaged one is refused before the model is loaded.
     try:
-        reader_cm = highlevel.AnyReader([bag], default_typestore=store)
-    except Exception as exc:  # rosbags' own error types; the message says what is wrong
-        raise ValueError(f"bag {bag}: cannot open: {exc}") from exc
-    with reader_cm as reader:
+        reader = highlevel.AnyReader([bag], default_typestore=store)
+        reader.open()
+    except Exception as exc:  # rosbags raises many types (its own, OSError, UnicodeError)
+        raise ReplayError(
+            f"bag {bag}: cannot read it as a ROS 1 or ROS 2 bag: {_one_line(exc)}"
+        ) from None
+    try:
         topics = {c.topic: c.msgtype for c in reader.connections}
         roles = {
             "scan": _pick(topics, scan_topic, [SCAN_TYPE], "scan"),
@@ -179,8 +206,17 @@ def replay(
         }
         for role in ("scan", "odom"):
             if not roles[role]:
-                raise ValueError(f"the bag has no {role} topic; its topics: {topics}")
-        result = _run(reader, ctl, roles, topics, out)
+                raise ReplayError(f"bag {bag} has no {role} topic; its topics: {topics}")
+        cfg = dataclasses.replace(config or ControllerConfig(), persons_frame=persons_frame)
+        ctl = controller_for(model, cfg, laser_yaw=laser_yaw, map_to_odom=map_to_odom, map=map)
+        error = ctl.on_mission(mission)
+        if error:
+            raise ReplayError(error)
+        out.mkdir(parents=True, exist_ok=True)
+        result = _run(reader, ctl, roles, topics, out, bag)
+    finally:
+        with contextlib.suppress(Exception):  # closing a damaged bag may fail too
+            reader.close()
     result.topics = {k: v for k, v in roles.items() if v}
     result.map_name = ctl.adapter.map.name if ctl.adapter.map is not None else None
     if plot:
@@ -188,8 +224,36 @@ def replay(
     return result
 
 
+def _messages(reader: Any, connections: list[Any], bag: Path) -> Iterator[tuple[Any, int, Any]]:
+    """The bag's ``(connection, receive time ns, message)`` in time order; a record that
+    cannot be decoded gives ``None`` for the message, and a bag whose records cannot be read
+    on is a :class:`ReplayError` naming it and how far it got."""
+    count = 0
+    it = iter(reader.messages(connections=connections))
+    while True:
+        try:
+            conn, stamp, raw = next(it)
+        except StopIteration:
+            return
+        except Exception as exc:  # a truncated or corrupt bag, whatever rosbags raises
+            raise ReplayError(
+                f"bag {bag}: corrupt or truncated after {count} messages: {_one_line(exc)}"
+            ) from None
+        count += 1
+        try:
+            msg = reader.deserialize(raw, conn.msgtype)
+        except Exception:  # one corrupt record: dropped, as the node drops a bad message
+            msg = None
+        yield conn, int(stamp), msg
+
+
 def _run(
-    reader: Any, ctl: BridgeController, roles: dict[str, str], topics: dict[str, str], out: Path
+    reader: Any,
+    ctl: BridgeController,
+    roles: dict[str, str],
+    topics: dict[str, str],
+    out: Path,
+    bag: Path,
 ) -> ReplayResult:
     by_topic = {v: k for k, v in roles.items() if v}
     to_persons = (
@@ -201,19 +265,28 @@ def _run(
     t0: float | None = None
     last_odom = (math.nan, math.nan)
     a = ctl.adapter
-    for conn, stamp, raw in reader.messages(connections=connections):
+    kinds = {"odom": "odometry", "persons": "persons", "scan": "scan"}
+    for conn, stamp, msg in _messages(reader, connections, bag):
         now = stamp * 1e-9
         t0 = now if t0 is None else t0
-        msg = reader.deserialize(raw, conn.msgtype)
         role = by_topic[conn.topic]
-        if role == "odom":
-            odom = odometry_from_msg(msg)
-            last_odom = (odom.v, odom.w)
-            ctl.on_odometry(odom, now)
-        elif role == "persons" and to_persons is not None:
-            ctl.on_persons(to_persons(msg), now)
-        elif role == "scan":
-            ctl.on_scan(scan_from_msg(msg), now)
+        if msg is None:
+            result.dropped += 1
+            why = f"bad {kinds[role]}: a record of the bag cannot be decoded"
+            ctl.reject(kinds[role], why, now)
+        else:
+            try:
+                if role == "odom":
+                    odom = odometry_from_msg(msg)
+                    last_odom = (odom.v, odom.w)
+                    ctl.on_odometry(odom, now, header_stamp(msg))
+                elif role == "persons" and to_persons is not None:
+                    ctl.on_persons(to_persons(msg), now, header_stamp(msg))
+                elif role == "scan":
+                    ctl.on_scan(scan_from_msg(msg), now, header_stamp(msg))
+            except InputError as exc:  # a message the converters refuse: as on the robot
+                ctl.reject(kinds[role], f"bad {kinds[role]}: {exc}", now)
+        if role == "scan":
             ctl.last_observation = None
             cmd = ctl.tick(now)
             target = cmd.target or (math.nan, math.nan)
@@ -236,11 +309,12 @@ def _run(
                     "vy": cmd.vy,
                     "w": cmd.w,
                     "reason": cmd.reason,
+                    "safety": cmd.safety,
                 }
             )
             scans.append(a.scan.copy() if a.has_scan else np.full(a.lidar.num_beams, np.nan))
     if not result.rows:
-        raise ValueError(f"the bag has no messages on the scan topic {roles['scan']}")
+        raise ReplayError(f"bag {bag}: no messages on the scan topic {roles['scan']}")
     with result.csv_path.open("w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=COLUMNS)
         writer.writeheader()
@@ -271,7 +345,11 @@ def write_plot(result: ReplayResult, path: Path, ctl: BridgeController) -> Path:
         raise ImportError("the replay plot needs matplotlib: pip install 'lim2n[hw]'") from exc
     rows = result.rows
     t = np.array([r["t"] for r in rows])
-    col = {k: np.array([r[k] for r in rows], dtype=float) for k in COLUMNS if k not in ("reason",)}
+    col = {
+        k: np.array([r[k] for r in rows], dtype=float)
+        for k in COLUMNS
+        if k not in ("reason", "safety")
+    }
     stopped = np.array([bool(r["reason"]) for r in rows])
     scans = result.scans if result.scans is not None else np.zeros((len(rows), 1))
     lidar = ctl.adapter.lidar
@@ -354,31 +432,32 @@ def write_plot(result: ReplayResult, path: Path, ctl: BridgeController) -> Path:
 def main(args: Any) -> int:
     """The ``lim2n replay`` command (argparse namespace from :mod:`lim2n.cli`)."""
     plan = mission_arg(args.mission, args.goal)
-    if args.rate_hz is not None and args.rate_hz <= 0:
-        raise ValueError("--rate-hz must be > 0")
-    config = ControllerConfig(
-        scan_timeout=args.scan_timeout,
-        odom_timeout=args.odom_timeout,
-        **({"rate_hz": args.rate_hz} if args.rate_hz else {}),
-    )
+    if args.rate_hz is not None and not args.rate_hz > 0:
+        raise ReplayError("--rate-hz must be > 0")
     try:
-        result = replay(
-            args.bag,
-            args.model,
-            args.out,
-            mission=plan,
-            scan_topic=args.scan_topic,
-            odom_topic=args.odom_topic,
-            persons_topic=args.persons_topic,
-            persons_frame=args.persons_frame,
-            map_to_odom=tuple(args.map_to_odom),
-            laser_yaw=args.laser_yaw,
-            config=config,
-            plot=not args.no_plot,
-            map=args.map,
+        config = ControllerConfig(
+            scan_timeout=args.scan_timeout,
+            odom_timeout=args.odom_timeout,
+            **({"rate_hz": args.rate_hz} if args.rate_hz else {}),
         )
-    except BridgeError as exc:
-        raise ValueError(str(exc)) from exc
+    except ConfigError as exc:  # names the field: scan_timeout is --scan-timeout
+        key, _, rest = str(exc).partition(":")
+        raise ReplayError(f"--{key.replace('_', '-')}:{rest}") from None
+    result = replay(
+        args.bag,
+        args.model,
+        args.out,
+        mission=plan,
+        scan_topic=args.scan_topic,
+        odom_topic=args.odom_topic,
+        persons_topic=args.persons_topic,
+        persons_frame=args.persons_frame,
+        map_to_odom=tuple(args.map_to_odom),
+        laser_yaw=args.laser_yaw,
+        config=config,
+        plot=not args.no_plot,
+        map=args.map,
+    )
     reasons: dict[str, int] = {}
     for r in result.rows:
         if r["reason"]:
@@ -389,6 +468,8 @@ def main(args: Any) -> int:
         "stopped": reasons,
         "topics": result.topics,
         "map": result.map_name,
+        "safety_stops": sum(1 for r in result.rows if r["safety"]),
+        "dropped": result.dropped,
         "csv": str(result.csv_path),
         "plot": str(result.plot_path) if result.plot_path else None,
     }

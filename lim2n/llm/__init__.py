@@ -12,13 +12,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from lim2n.llm.functions import FunctionError, FunctionLibrary
-from lim2n.llm.interpreter import ConstraintSpec, PlanSpec, interpret
+from lim2n.llm.interpreter import ConstraintSpec, InstructionError, PlanSpec, interpret
 from lim2n.llm.semantic_map import SemanticMap
 
 if TYPE_CHECKING:
     from lim2n.envs.static_map import StaticMap
 
 BACKENDS = ("rules", "openai")
+MAX_INSTRUCTION_CHARS = 10_000
+"""Longest instruction, in characters (a spoken one is a few hundred); a longer one is
+refused before any parsing, so no text can keep a parser busy for long."""
 
 _LIBRARIES: dict[int, tuple[SemanticMap, FunctionLibrary]] = {}
 
@@ -51,13 +54,18 @@ def parse_instruction(
     if not isinstance(text, str):
         raise TypeError(f"instruction must be a string, got {type(text).__name__}")
     if not text.strip():
-        raise ValueError("empty instruction: say where to go, whom to follow or guide")
+        raise InstructionError("empty instruction: say where to go, whom to follow or guide")
+    if len(text) > MAX_INSTRUCTION_CHARS:
+        raise InstructionError(
+            f"the instruction has {len(text):,} characters, more than the "
+            f"{MAX_INSTRUCTION_CHARS:,} one may have; say it in fewer words"
+        )
     smap = SemanticMap.load(map)
     lib = function_library(smap)
     spec: PlanSpec
     if backend == "rules":
         if backend_options:
-            raise ValueError(
+            raise InstructionError(
                 f"the rules backend takes no options, got {', '.join(sorted(backend_options))}"
             )
         from lim2n.llm.rules import RulesBackend
@@ -68,8 +76,15 @@ def parse_instruction(
 
         spec = OpenAIBackend(smap, **backend_options).parse(text)
     else:
-        raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+        raise InstructionError(
+            f"unknown backend {_short(backend)}; choose one of {', '.join(BACKENDS)}"
+        )
     return interpret(spec, lib)
+
+
+def _short(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def transcribe(
@@ -83,9 +98,11 @@ def transcribe(
 
 __all__ = [
     "BACKENDS",
+    "MAX_INSTRUCTION_CHARS",
     "ConstraintSpec",
     "FunctionError",
     "FunctionLibrary",
+    "InstructionError",
     "PlanSpec",
     "SemanticMap",
     "function_library",

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from lim2n.errors import InputError
 from lim2n.llm.semantic_map import SemanticMap
 
 SAMPLE_RATE = 16000
@@ -93,22 +94,42 @@ def grammar(smap: SemanticMap) -> str:
     )
 
 
+class AudioError(InputError):
+    """A recording that cannot be transcribed (missing, not a 16-bit PCM WAV, an odd sample
+    rate, too long); the message names the file and says what would be accepted."""
+
+
+MAX_SECONDS = 120.0
+"""Longest recording read, in seconds (an instruction is a few)."""
+
+
 def read_wav(path: str | Path) -> bytes:
     """16 kHz mono 16-bit PCM bytes of a WAV file (mixed down and resampled if needed)."""
     p = Path(path)
     if not p.is_file():
-        raise FileNotFoundError(f"{p}: no such file")
+        raise AudioError(f"{p}: no such file")
     try:
         with wave.open(str(p), "rb") as wav:
             channels, width, rate = wav.getnchannels(), wav.getsampwidth(), wav.getframerate()
+            if not 4000 <= rate <= 192_000:
+                raise AudioError(
+                    f"{p}: a sample rate of {rate} Hz; record at 8 to 48 kHz (16 kHz is best)"
+                )
+            if wav.getnframes() > MAX_SECONDS * rate:
+                raise AudioError(
+                    f"{p}: {wav.getnframes() / rate:.0f} s of audio, more than the "
+                    f"{MAX_SECONDS:g} s a recording may have; say the instruction alone"
+                )
             frames = wav.readframes(wav.getnframes())
     except (wave.Error, EOFError) as exc:
-        raise ValueError(f"{p}: not a PCM WAV file ({exc})") from exc
+        raise AudioError(f"{p}: not a PCM WAV file ({exc})") from exc
     if width != 2:
-        raise ValueError(
+        raise AudioError(
             f"{p}: {8 * width}-bit samples; convert to 16-bit, e.g. "
             f"`sox {p.name} -r 16000 -c 1 -b 16 out.wav`"
         )
+    if len(frames) % (2 * channels):
+        frames = frames[: len(frames) - len(frames) % (2 * channels)]  # a cut-off last frame
     audio = np.frombuffer(frames, dtype="<i2").astype(np.float64)
     if channels > 1:
         audio = audio.reshape(-1, channels).mean(axis=1)

@@ -7,6 +7,7 @@ the candidates the user can answer with (the map's places or people).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 from lim2n.llm.semantic_map import SemanticMap
@@ -50,8 +51,9 @@ def unknown_person(smap: SemanticMap, name: str, verb: str) -> str:
 
 
 def invalid_vip(smap: SemanticMap, vip: int, verb: str) -> str:
-    """The VIP number is out of range."""
-    return f"{vip} is not a valid VIP number. {who_question(smap, verb)}"
+    """The VIP number is out of range (one of a dozen digits or more is not repeated)."""
+    said = f"{vip}" if abs(vip) < 10**9 else "That number"
+    return f"{said} is not a valid VIP number. {who_question(smap, verb)}"
 
 
 def which_person(smap: SemanticMap, vips: Iterable[int]) -> str:
@@ -156,6 +158,51 @@ def margin_too_large(smap: SemanticMap, name: str, margin: float, limit: float) 
     return (
         f"{margin:g} m from the {smap.spoken_name(name)} is more than I can keep "
         f"(at most {limit:g} m). How far should I stay away?"
+    )
+
+
+def bad_margin(smap: SemanticMap, name: str, margin: float, limit: float) -> str:
+    """The margin to keep from a place is no number, negative or over ``limit`` m."""
+    spoken = smap.spoken_name(name)
+    if math.isfinite(margin) and margin > limit:
+        return margin_too_large(smap, name, margin, limit)
+    if not math.isfinite(margin):
+        problem = f"I can't read the distance to keep from the {spoken} as a number"
+    else:
+        problem = f"A distance can't be negative ({margin:g} m from the {spoken})"
+    return f"{problem}. How far should I stay away (0 to {limit:g} m)?"
+
+
+def bad_distance(
+    smap: SemanticMap, value: float, extent: float, limit: float, name: str | None = None
+) -> str:
+    """A distance in the instruction is no number, negative or longer than the map
+    (``extent`` m across); ``name`` is the place it was to be kept from, if any."""
+    if math.isnan(value):
+        problem = "I can't read that distance as a number"
+    elif value < 0:
+        problem = f"A distance can't be negative ({value:g} m)"
+    elif math.isinf(value):
+        problem = f"An endless distance is more than the whole map ({extent:.3g} m across)"
+    else:
+        problem = f"{value:.3g} m is more than the whole map ({extent:.3g} m across)"
+    where = f"from the {smap.spoken_name(name)}" if name else "away, and from what"
+    return f"{problem}. How far should I stay {where} (0 to {limit:g} m)?"
+
+
+def distance_from_what(smap: SemanticMap, value: float) -> str:
+    """A distance was given that no object takes ("go to the sofa and keep 30 cm away")."""
+    return (
+        f"You said {value:g} m, but not from what. Which object should I keep "
+        f"{value:g} m away from: {places(smap)}?"
+    )
+
+
+def two_margins(smap: SemanticMap, name: str, a: float, b: float) -> str:
+    """Two different distances were given for one place."""
+    return (
+        f"You gave two distances for the {smap.spoken_name(name)}: {a:g} m and {b:g} m. "
+        "Which one should I keep?"
     )
 
 

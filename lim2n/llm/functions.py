@@ -23,6 +23,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
 
+from lim2n.errors import InputError
 from lim2n.llm.semantic_map import SemanticMap
 
 if TYPE_CHECKING:
@@ -44,8 +45,28 @@ NEARBY = MAX_REACH + 1.5
 (the room there is capped well below it)."""
 
 
-class FunctionError(ValueError):
-    """A function-library call cannot be carried out (no such object, no free spot)."""
+MAX_DISTANCE = 5.0
+"""Largest margin or radius in m a library call takes (the env's limit on constraints)."""
+MIN_DISTANCE = 1e-6
+"""Smaller margins in m are read as 0."""
+
+
+def _distance(value: float, call: str, arg: str) -> float:
+    """``value`` as the distance ``arg`` in m of ``call``, or a FunctionError saying what
+    it must be."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise FunctionError(f"{call}: {arg} must be a number of metres, got {type(value).__name__}")
+    if not (math.isfinite(value) and 0 <= value <= MAX_DISTANCE):
+        raise FunctionError(
+            f"{call}: {arg} must be >= 0 m and <= {MAX_DISTANCE:g} m, got {value!r}"
+        )
+    # Below a micrometre a margin is none: buffering by 1e-185 m gives no stable shape.
+    return float(value) if value >= MIN_DISTANCE else 0.0
+
+
+class FunctionError(InputError):
+    """A function-library call cannot be carried out (no such object, no free spot, a
+    radius that is no distance)."""
 
 
 @dataclass
@@ -68,8 +89,7 @@ class FunctionLibrary:
 
     def expand_location(self, name: str, r: float) -> Polygon:
         """The paper's ``expand_location(position, r)``: the footprint buffered by ``r`` m."""
-        if not (math.isfinite(r) and r >= 0):
-            raise FunctionError(f"expand_location({name!r}, r): r must be >= 0 m, got {r}")
+        r = _distance(r, f"expand_location({name!r}, r)", "r")
         poly = self.footprint(name)
         return poly if r == 0 else poly.buffer(r, quad_segs=4)
 
@@ -78,6 +98,7 @@ class FunctionLibrary:
         a region's area ("keep out of the bedroom")."""
         from lim2n.envs.constraints import PotentialObstacle
 
+        margin = _distance(margin, f"potential_obstacle({name!r}, margin)", "margin")
         return PotentialObstacle(
             name=self._canonical(name), polygon=self.footprint(name), margin=margin
         )
@@ -91,6 +112,7 @@ class FunctionLibrary:
         """
         from lim2n.envs.constraints import SafetyZone
 
+        r = _distance(r, f"safety_zone({name!r}, r)", "r")
         region = self.expand_location(name, r)
         zone = SafetyZone(name=self._canonical(name), footprint=self.footprint(name), margin=r)
         if not zone.region.equals(region):

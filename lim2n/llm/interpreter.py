@@ -16,6 +16,7 @@ from typing import Any, Literal
 
 import shapely
 
+from lim2n.errors import InputError
 from lim2n.llm import clarify
 from lim2n.llm.functions import FunctionError, FunctionLibrary
 from lim2n.llm.semantic_map import SemanticMap
@@ -27,8 +28,16 @@ MAX_MARGIN = 2.0
 """Largest margin in m a plan may ask for; more would wall off most of a room."""
 MAX_ITEMS = 8
 """Most via points and most constraints in one plan (also the JSON schema's caps)."""
+MAX_VIP = 9999
+"""Largest VIP id a plan may name (also the JSON schema's cap)."""
 DEFAULT_SAFETY_MARGIN = 0.3
 """Margin in m kept from a laser-visible object when the user gives no distance."""
+
+
+class InstructionError(InputError):
+    """An instruction the language layer cannot take at all (not text, empty, too long, an
+    unknown backend or option); the message says what would be accepted. Anything it can
+    take but not carry out is a clarification question in the plan instead."""
 
 
 @dataclass
@@ -83,7 +92,8 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
             return ask(clarify.not_on_map(smap, name))
     if len(spec.via) > MAX_ITEMS or len(spec.constraints) > MAX_ITEMS:
         return ask(clarify.too_many(MAX_ITEMS))
-    if spec.vip is not None and not (0 <= spec.vip < 10_000):
+    if spec.vip is not None and not (0 <= spec.vip <= MAX_VIP):
+        plan["vip"] = None  # the question asks for one; an invalid id is not passed on
         return ask(clarify.invalid_vip(smap, spec.vip, spec.task))
     if spec.task in ("follow", "guide") and spec.vip is None:
         return ask(clarify.who_question(smap, spec.task))
@@ -92,7 +102,16 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
     via = [_canon(smap, v) for v in spec.via]
     avoided: dict[str, ConstraintSpec] = {}
     for c in spec.constraints:
-        avoided.setdefault(_canon(smap, c.object), c)
+        name = _canon(smap, c.object)
+        first = avoided.setdefault(name, c)
+        # A place named twice keeps the distance said for it; two different ones ask.
+        if first.margin is None and c.margin is not None:
+            avoided[name] = ConstraintSpec(first.object, c.margin, first.kind or c.kind)
+        elif c.margin is not None and first.margin is not None and c.margin != first.margin:
+            bad = next((m for m in (first.margin, c.margin) if not _margin_ok(m)), None)
+            if bad is not None:
+                return ask(clarify.bad_margin(smap, name, bad, MAX_MARGIN))
+            return ask(clarify.two_margins(smap, name, first.margin, c.margin))
     for name in ([goal] if goal else []) + via:
         if name in avoided:
             return ask(clarify.go_and_avoid(smap, name))
@@ -108,8 +127,8 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
         zones: list[shapely.Geometry] = []
         for name, c in avoided.items():
             margin = c.margin
-            if margin is not None and not (math.isfinite(margin) and 0 <= margin <= MAX_MARGIN):
-                return ask(clarify.margin_too_large(smap, name, margin, MAX_MARGIN))
+            if margin is not None and not _margin_ok(margin):
+                return ask(clarify.bad_margin(smap, name, margin, MAX_MARGIN))
             if smap.is_region(name):
                 kind: Kind = "potential_obstacle"
             else:
@@ -146,6 +165,10 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
             return ask(clarify.where_after(smap, _canon(smap, spec.via[-1])))
         return ask(clarify.where_to_go(smap))
     return plan
+
+
+def _margin_ok(margin: float) -> bool:
+    return math.isfinite(margin) and 0 <= margin <= MAX_MARGIN
 
 
 def _find(smap: SemanticMap, name: str) -> str | None:

@@ -20,11 +20,13 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Literal
 
+from lim2n.config import ConfigError, parse_json, read_text
 from lim2n.llm import clarify
 from lim2n.llm.interpreter import MAX_MARGIN, PlanSpec
 from lim2n.llm.semantic_map import SemanticMap
@@ -74,13 +76,59 @@ class OpenAIConfig:
         )
         dialect = self.schema_dialect or env("LIM2N_LLM_SCHEMA_DIALECT") or "openai"
         if dialect not in DIALECTS:
-            raise ValueError(
-                f"schema_dialect must be one of {', '.join(DIALECTS)}, got {dialect!r}"
+            raise ConfigError(
+                f"schema_dialect must be one of {', '.join(DIALECTS)}, got {brief(dialect)}"
             )
         self.schema_dialect = dialect  # type: ignore[assignment]
         self.cache_dir = self.cache_dir or env("LIM2N_LLM_CACHE") or None
-        if not self.timeout > 0:
-            raise ValueError(f"timeout must be > 0 s, got {self.timeout}")
+        self._check()
+
+    def _check(self) -> None:
+        """Each option of the right type and range; a ConfigError names the option (and the
+        environment variable it may have come from)."""
+        url = self.base_url
+        if url is not None and not (
+            isinstance(url, str) and url.startswith(("http://", "https://")) and len(url) < 2000
+        ):
+            raise ConfigError(
+                f"base_url (or LIM2N_LLM_BASE_URL): expected an http:// or https:// URL such "
+                f"as http://127.0.0.1:8080/v1, got {brief(url)}"
+            )
+        for name in ("model", "api_key"):
+            value = getattr(self, name)
+            if not isinstance(value, str) or not value.strip() or len(value) > 1000:
+                raise ConfigError(f"{name}: expected a non-empty string, got {brief(value)}")
+        timeout = self.timeout
+        if (
+            isinstance(timeout, bool)
+            or not isinstance(timeout, int | float)
+            or not (math.isfinite(timeout) and 0 < timeout <= MAX_TIMEOUT)
+        ):
+            raise ConfigError(
+                f"timeout: expected seconds > 0 and <= {MAX_TIMEOUT:g}, got {brief(timeout)}"
+            )
+        tokens = self.max_tokens
+        if isinstance(tokens, bool) or not isinstance(tokens, int) or not 1 <= tokens <= 100_000:
+            raise ConfigError(f"max_tokens: expected an integer 1..100000, got {brief(tokens)}")
+        if self.cache_dir is not None and not isinstance(self.cache_dir, str | os.PathLike):
+            raise ConfigError(f"cache_dir: expected a folder path, got {brief(self.cache_dir)}")
+        if not isinstance(self.strict, bool):
+            raise ConfigError(f"strict: expected true or false, got {brief(self.strict)}")
+        if not isinstance(self.extra, dict) or not all(isinstance(k, str) for k in self.extra):
+            raise ConfigError(
+                f"extra: expected a mapping of request field names, got {brief(self.extra)}"
+            )
+
+
+MAX_TIMEOUT = 600.0
+"""Longest wait in s for one answer (a plan is a few hundred tokens)."""
+MAX_ANSWER_BYTES = 1024 * 1024
+"""Largest cached answer read back (an answer is capped by ``max_tokens`` anyway)."""
+
+
+def brief(value: object) -> str:
+    """A short repr of a bad option for a message."""
+    return _short(repr(value), 80)
 
 
 FUNCTIONS = """\
@@ -121,9 +169,9 @@ class OpenAIBackend:
 
     def __init__(self, smap: SemanticMap, **options: Any) -> None:
         known = {f.name for f in fields(OpenAIConfig)}
-        bad = sorted(set(options) - known)
+        bad = sorted(str(k) for k in set(options) - known)
         if bad:
-            raise ValueError(
+            raise ConfigError(
                 f"unknown openai backend option(s) {', '.join(bad)}; expected any of "
                 f"{', '.join(sorted(known))}"
             )
@@ -182,18 +230,21 @@ class OpenAIBackend:
             name = (unknown2 or unknown)[0]
             return PlanSpec(clarify=clarify.not_on_map(self.smap, name))
         raise LLMError(
-            f"the model {self.config.model!r} gave no valid plan after one repair round: {error2}"
+            f"the model {self.config.model!r} gave no valid plan after one repair round: "
+            f"{error2}. Try a larger model, a schema_dialect the server enforces (see "
+            "lim2n.llm.openai_backend), or the offline rules backend"
         )
 
     # -- internals ---------------------------------------------------------------------
     def _check(self, answer: str) -> tuple[PlanSpec | None, str, list[str]]:
         """(spec, error, unknown object names) for one raw answer."""
         try:
-            data = json.loads(answer)
-        except json.JSONDecodeError as exc:
-            return None, f"not valid JSON ({exc.msg} at character {exc.pos})", []
+            # The guarded parser: a deeply nested answer is refused, not a RecursionError.
+            data = parse_json(answer, "answer")
+        except ConfigError as exc:
+            return None, str(exc).removeprefix("answer: "), []
         if not isinstance(data, dict):
-            return None, "expected a JSON object", []
+            return None, f"expected a JSON object, got {type(data).__name__}", []
         try:
             plan = self._schema_mod.validate_answer(self.smap, data)
         except self._schema_mod.ValidationError as exc:
@@ -241,28 +292,41 @@ class OpenAIBackend:
         req = self._request(messages)
         cache = self._cache_path(req)
         if cache is not None and cache.is_file():
-            return cache.read_text(encoding="utf-8")
+            return read_text(cache, "cached LLM answer", MAX_ANSWER_BYTES)
         openai = self._openai
         where = self.config.base_url or "api.openai.com"
         try:
             resp = self.client.chat.completions.create(**req)
         except openai.APITimeoutError as exc:
             raise LLMError(
-                f"the LLM server at {where} did not answer within {self.config.timeout:g} s"
+                f"the LLM server at {where} did not answer within {self.config.timeout:g} s; "
+                "check that it is running and not overloaded, or raise timeout"
             ) from exc
         except openai.APIConnectionError as exc:
-            raise LLMError(f"cannot reach the LLM server at {where}: {exc}") from exc
+            raise LLMError(
+                f"cannot reach the LLM server at {where}: {_short(str(exc))}; check base_url "
+                "(LIM2N_LLM_BASE_URL) and that the server is running"
+            ) from exc
         except openai.APIStatusError as exc:
             hint = ""
             if exc.status_code == 500 and self.config.schema_dialect == "openai":
                 hint = " (llama.cpp servers want schema_dialect='llama.cpp')"
+            elif exc.status_code in (401, 403):
+                hint = " (check api_key, LIM2N_LLM_API_KEY)"
+            elif exc.status_code == 404:
+                hint = " (check the model name and that base_url ends in /v1)"
             raise LLMError(
                 f"the LLM server at {where} answered HTTP {exc.status_code}{hint}: "
                 f"{_short(str(exc))}"
             ) from exc
-        if not resp.choices:
-            raise LLMError(f"the LLM server at {where} returned no choices")
-        content = resp.choices[0].message.content or ""
+        except (openai.APIError, ValueError) as exc:
+            # A body that is not JSON (the SDK's json.loads), or another API failure.
+            raise LLMError(
+                f"the LLM server at {where} gave an answer that is not an OpenAI chat "
+                f"completion ({_short(str(exc))}); check that base_url points at an "
+                "OpenAI-compatible /v1 API"
+            ) from exc
+        content = _content(resp, where)
         if cache is not None:
             cache.parent.mkdir(parents=True, exist_ok=True)
             cache.write_text(content, encoding="utf-8")
@@ -277,6 +341,33 @@ class OpenAIBackend:
         )
         digest = hashlib.sha256(key.encode("utf-8")).hexdigest()
         return Path(self.config.cache_dir) / f"{digest}.json"
+
+
+def _content(resp: Any, where: str) -> str:
+    """The text of the first choice of a chat completion, or an LLMError saying what the
+    server sent instead (the SDK hands on whatever JSON, or text, it got)."""
+    choices = getattr(resp, "choices", None)
+    if not isinstance(choices, list):
+        raise LLMError(
+            f"the LLM server at {where} gave an answer that is not an OpenAI chat completion "
+            f"(no 'choices' list: {_short(repr(resp), 120)}); check that base_url points at "
+            "an OpenAI-compatible /v1 API"
+        )
+    if not choices:
+        raise LLMError(
+            f"the LLM server at {where} returned no choices; check the model name and the "
+            "server's log"
+        )
+    message = getattr(choices[0], "message", None)
+    content = getattr(message, "content", None)
+    if content is None:
+        content = ""
+    if not isinstance(content, str):
+        raise LLMError(
+            f"the LLM server at {where} sent a message whose content is "
+            f"{type(content).__name__}, not text; check the server's chat template"
+        )
+    return content
 
 
 def _short(text: str, limit: int = 200) -> str:

@@ -24,11 +24,12 @@ The words it knows are in :mod:`lim2n.llm.words` and its questions in
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 
 from lim2n.llm import clarify
-from lim2n.llm.interpreter import ConstraintSpec, PlanSpec, Task
+from lim2n.llm.interpreter import MAX_MARGIN, ConstraintSpec, PlanSpec, Task
 from lim2n.llm.semantic_map import Match, SemanticMap, singular
 from lim2n.llm.words import (
     BARE_DIST_RE,
@@ -40,7 +41,9 @@ from lim2n.llm.words import (
     DIST_LINKS,
     DIST_RE,
     FRACTIONS,
+    MALFORMED_RE,
     MARKER_FILLERS,
+    MINUS_RE,
     MODIFIER_PAIRS,
     MODIFIERS,
     NOT_A_BAN,
@@ -51,6 +54,7 @@ from lim2n.llm.words import (
     PRONOUNS,
     ROLE_CUES,
     SELF,
+    SEPARATOR_RE,
     STOP,
     TENS,
     TOKEN_RE,
@@ -98,7 +102,8 @@ def normalise(text: str) -> str:
     """Lower case, plain quotes, contractions expanded, digits for number words."""
     s = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("`", "'")
     s = re.sub(r"(\d),(\d)", r"\1.\2", s)  # "0,5 m"
-    s = re.sub(r"[-_/]", " ", s)
+    s = MINUS_RE.sub(" minus ", s)  # "-30 cm" is minus 30 cm, not 30 cm
+    s = SEPARATOR_RE.sub(" ", s)
     s = re.sub(r"[\"()\[\]]", " ", s)
     for pat, rep in CONTRACTIONS_RE:
         s = pat.sub(rep, s)
@@ -115,10 +120,19 @@ def normalise(text: str) -> str:
         s = pat.sub(rep, s)
     # Person references before distances: "vip 5 m" is never a distance.
     s = VIP_RE.sub(lambda m: f" §v{m.group(1) or m.group(2) or m.group(3)}§ ", s)
-    s = DIST_RE.sub(lambda m: f" §d{float(m.group(1)) * UNITS[_unit_key(m.group(2))]:.4g}§ ", s)
+    s = MALFORMED_RE.sub(" §dnan§ ", s)
+    s = DIST_RE.sub(lambda m: _dist_token(m.group(1), m.group(2), m.group(3)), s)
     # "keep 0.5 away from": a bare number before "away from" is in metres.
-    s = BARE_DIST_RE.sub(lambda m: f" §d{float(m.group(1)):.4g}§ ", s)
+    s = BARE_DIST_RE.sub(lambda m: _dist_token(m.group(1), m.group(2), "m"), s)
     return s
+
+
+def _dist_token(sign: str | None, number: str, unit: str) -> str:
+    """The token of a distance in metres. Every value is kept, NaN, infinite, negative and
+    huge ones too (a float of any number of digits is at worst infinite), so the parser can
+    ask about it instead of dropping it."""
+    value = float(number) * UNITS[_unit_key(unit)] * (-1.0 if sign else 1.0)
+    return f" §d{value + 0.0:.4g}§ "  # + 0.0: "minus 0 cm" is 0, not -0
 
 
 def _unit_key(unit: str) -> str:
@@ -172,6 +186,9 @@ class _State:
     seq: float = 0.0
     carry_goal: Mention | None = None
     """The goal whose via points the previous clause listed."""
+    said: list[float] = field(default_factory=list)
+    """Every distance the instruction gives, in m: each must end up a margin or be asked
+    about."""
 
 
 @dataclass
@@ -333,6 +350,7 @@ class RulesBackend:
         """Give each mention of one clause its role, margin and order marks."""
         toks = clause.toks
         scan = _Scan(clause, first_dist=next((t.value for t in toks if t.kind == "dist"), None))
+        st.said += [t.value for t in toks if t.kind == "dist"]
         i = 0
         while i < len(toks):
             i += self._token(toks, i, scan, st)
@@ -353,7 +371,7 @@ class RulesBackend:
 
     def _person(self, t: Tok, scan: _Scan, st: _State) -> int:
         """A person on the map, by VIP id or name: the one the last verb was waiting for."""
-        st.persons.append((t.text, int(t.value)))
+        st.persons.append((t.text, _vip_id(t.value)))
         st.takes_person = st.takes_person or scan.after_verb == "take"
         scan.after_verb = None
         return 1
@@ -512,6 +530,23 @@ class RulesBackend:
         return " ".join(words) if nouns else ""
 
     # -- the plan ----------------------------------------------------------------------
+    def _distance_question(self, said: list[float], avoided: list[Mention]) -> str | None:
+        """The question about a distance the plan cannot use, or None: one that is no
+        number, negative or longer than the map (a margin is never silently dropped or
+        guessed), or one that no object takes as its margin ("keep 30 cm away")."""
+        x0, y0, x1, y1 = self.smap.static_map.bounds
+        extent = math.hypot(x1 - x0, y1 - y0)
+        for d in said:
+            if not (math.isfinite(d) and 0.0 <= d <= extent):
+                owner = next((m for m in avoided if m.margin is d or m.margin == d), None)
+                name = owner.match.objects[0] if owner is not None else None
+                return clarify.bad_distance(self.smap, d, extent, MAX_MARGIN, name)
+        used = {m.margin for m in avoided}
+        for d in said:
+            if d not in used:
+                return clarify.distance_from_what(self.smap, d)
+        return None
+
     def _assemble(self, st: _State) -> PlanSpec:
         smap = self.smap
         mentions, persons, unknown = st.mentions, st.persons, st.unknown
@@ -584,6 +619,9 @@ class RulesBackend:
         ]
         if task == "follow":
             goal, via = None, []
+        question = self._distance_question(st.said, [m for m in mentions if m.role == "avoid"])
+        if question is not None:
+            return ask(question)
         return PlanSpec(
             task=task,
             vip=ids[0] if ids else None,
@@ -591,6 +629,16 @@ class RulesBackend:
             via=via,
             constraints=constraints,
         )
+
+
+def _vip_id(value: float) -> int:
+    """A VIP id as said; one too long to be any id is kept as a number that is not valid
+    either, so the plan asks for a valid one."""
+    return int(value) if value < _NO_VIP else _NO_VIP
+
+
+_NO_VIP = 10**9
+"""Stands for a VIP number too long to hold ("vip 99999999999999999999")."""
 
 
 def _is_modifier(toks: list[Tok], i: int) -> bool:

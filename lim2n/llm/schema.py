@@ -11,20 +11,41 @@ from __future__ import annotations
 
 import copy
 from functools import lru_cache
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 try:
-    from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
+    from pydantic import (
+        BaseModel,
+        BeforeValidator,
+        ConfigDict,
+        Field,
+        ValidationError,
+        create_model,
+    )
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
     raise ImportError("the LLM plan schema needs pydantic: pip install 'lim2n[llm]'") from exc
 
-from lim2n.llm.interpreter import MAX_ITEMS, MAX_MARGIN, ConstraintSpec, PlanSpec
+from lim2n.llm.interpreter import MAX_ITEMS, MAX_MARGIN, MAX_VIP, ConstraintSpec, PlanSpec
 from lim2n.llm.semantic_map import SemanticMap
 
 MAX_CLARIFY = 300
 """Longest clarification question, in characters."""
 
 __all__ = ["ValidationError", "plan_json_schema", "plan_model", "to_spec", "validate_answer"]
+
+
+def _no_bool(value: Any) -> Any:
+    """JSON ``true`` or ``"5"`` is no VIP id (pydantic would read them as 1 and 5)."""
+    if isinstance(value, bool | str):
+        raise ValueError(f"expected an integer id or null, got {type(value).__name__}")
+    return value
+
+
+def _number(value: Any) -> Any:
+    """A margin must be a JSON number: not ``true`` (1.0 to pydantic) nor ``"0.5"``."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"expected a number of metres, got {type(value).__name__}")
+    return value
 
 
 def plan_model(smap: SemanticMap) -> type[BaseModel]:
@@ -47,14 +68,17 @@ def _plan_model(names: tuple[str, ...], regions: bool = False) -> type[BaseModel
             Field(description="potential_obstacle for things the laser cannot see"),
         ),
         "object": (object_name, Field(description=f"the map {thing} to keep away from")),
-        "margin": (float, Field(ge=0.0, le=MAX_MARGIN, description="metres to keep")),
+        "margin": (
+            Annotated[float, BeforeValidator(_number)],
+            Field(ge=0.0, le=MAX_MARGIN, allow_inf_nan=False, description="metres to keep"),
+        ),
     }
     constraint: Any = create_model("Constraint", __config__=strict, **constraint_fields)
     plan_fields: dict[str, Any] = {
         "task": (Literal["goto", "follow", "guide"], ...),
         "vip": (
-            int | None,
-            Field(ge=0, le=9999, description="id of the person to follow or guide"),
+            Annotated[int | None, BeforeValidator(_no_bool)],
+            Field(ge=0, le=MAX_VIP, description="id of the person to follow or guide"),
         ),
         "goal": (object_name | None, Field(description=f"end goal {thing}; null for follow")),
         "via": (list[object_name], Field(max_length=MAX_ITEMS, description="in order")),

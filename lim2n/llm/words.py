@@ -106,14 +106,41 @@ FRACTIONS = [
     (re.compile(rf"\b(?:a\s+)?couple\s+(?:of\s+)?(?={UNIT_RE}\b)"), "2 "),
     (re.compile(rf"\b(?:a|an)\s+(?={UNIT_RE}\b)"), "1 "),
 ]
-DIST_RE = re.compile(rf"(\d+(?:\.\d+)?)\s*({UNIT_RE})\b")
-BARE_DIST_RE = re.compile(r"\b(\d+(?:\.\d+)?)\s+(?=(?:away\s+|clear\s+)?(?:from|of)\b)")
+NUMBER = r"(?:\d+(?:\.\d+)?|\.\d+)(?:e[+-]?\d+)?"
+"""A number as written: "40", "0.5", ".5", "1e-3"."""
+NOT_A_NUMBER = r"nan|inf(?:inity)?"
+"""Words a program writes for a float that is no distance; read so they are asked about,
+not dropped."""
+SIGN = r"(?:(minus|negative)\s+)?"
+"""A sign before a distance ("-30 cm" is normalised to "minus 30 cm")."""
+MINUS_RE = re.compile(r"(?<![\w.])[-\u2212](?=\.?\d)")
+"""A minus sign that starts a number (not the hyphen of "VIP-05" or "30-40")."""
+SEPARATOR_RE = re.compile(r"(?<!\de)-|[_/]")
+"""Hyphens, underscores and slashes between words (not the minus of an exponent, 1e-3)."""
+_MARGIN_LINK = r"(?:away\s+(?:from|of)|clear\s+of|from)\b"
+"""What follows a bare number that is a distance: "0.5 from", "0.5 away from"."""
+MALFORMED_RE = re.compile(
+    rf"(?<![\w.])\d*(?:\.\d+){{2,}}\.?(?:\s*{UNIT_RE}\b|(?=\s+{_MARGIN_LINK}))"
+)
+"""A number with several decimal points where a distance goes ("1.2.3 m", "keep 1.2.3
+from"): an unreadable distance, so the parser asks what was meant instead of finding a
+distance in part of it."""
+# A number is read whole or not at all: "x5 m" is no distance.
+DIST_RE = re.compile(rf"(?<![\w.]){SIGN}({NUMBER}|{NOT_A_NUMBER})\s*({UNIT_RE})\b")
+# "keep 0.5 away from", "0.5 from": a bare number is metres there, but "one of the chairs"
+# holds no distance; "nan" and "inf" only after "keep" or "stay" ("Nan" may be a person).
+BARE_DIST_RE = re.compile(
+    rf"(?<![\w.]){SIGN}({NUMBER}|(?<=keep |stay )(?:{NOT_A_NUMBER}))\s+(?={_MARGIN_LINK})"
+)
 VIP_RE = re.compile(
     r"\b(?:vip|very\s+important\s+person|person|pedestrian|human|guest|visitor|customer|"
     r"patient|passenger|user|participant|subject|target|id)\s*(?:number|num|nr|no|id)?\s*"
     r"#?\s*0*(\d+)\b|#\s*0*(\d+)\b|\bnumber\s+0*(\d+)\b"
 )
-TOKEN_RE = re.compile(r"§[dv][0-9.]+§|\d+(?:\.\d+)?|[a-z]+|[.;:!?,]")
+TOKEN_RE = re.compile(r"§[dv][^§\s]+§|\d+(?:\.\d+)?|[a-z]+|[.;:!?,]")
+"""Tokens of a normalised instruction: a distance (``§d0.4§``, also ``§dnan§``, ``§d-0.3§``,
+``§d1e+21§``: every value is read, and out-of-range ones are asked about), a VIP id
+(``§v5§``), a number, a word or a separator."""
 
 
 # -- cues ------------------------------------------------------------------------------

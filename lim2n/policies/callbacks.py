@@ -1,10 +1,11 @@
-"""SB3 callbacks: per-episode reward terms and failure rates, held-out eval, curriculum stages."""
+"""SB3 callbacks: episode reward terms and failure rates, held-out eval, curriculum, clean stop."""
 
 from __future__ import annotations
 
 import csv
 import time
 from collections import defaultdict, deque
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,20 @@ from lim2n.policies.sb3 import deterministic
 
 # The outcomes logged per training episode (completion without them says little).
 FLAGS = {k: v for k, v in OUTCOME_FLAGS.items() if k != "completed"}
+
+
+class StopOnRequest(BaseCallback):
+    """Ends ``learn`` at the step after ``requested()`` turns True, as SB3 ends it when a
+    callback's ``_on_step`` returns False: the step's update is done and nothing is torn
+    down, so the caller can save the model (``train`` sets a flag from SIGINT and SIGTERM
+    rather than raising inside torch)."""
+
+    def __init__(self, requested: Callable[[], bool]) -> None:
+        super().__init__()
+        self.requested = requested
+
+    def _on_step(self) -> bool:
+        return not self.requested()
 
 
 class EpisodeStatsCallback(BaseCallback):
@@ -77,12 +92,21 @@ class Curriculum(BaseCallback):
 class PeriodicEval(BaseCallback):
     """Every ``every`` env steps, runs ``episodes`` episodes on held-back seeds with the
     deterministic policy; logs ``eval/*``, appends to ``eval.csv`` and keeps the best model
-    (highest success rate, then fewest collisions) as ``best_model.zip``."""
+    (highest success rate, then fewest collisions) as ``best_model.zip``. Once ``stop()``
+    turns True it evaluates no more, and drops an evaluation it is in the middle of (the run
+    is stopping; a part of the episodes is no score)."""
 
     def __init__(
-        self, env_config: dict[str, Any], run_dir: Path, every: int, episodes: int, seed: int
+        self,
+        env_config: dict[str, Any],
+        run_dir: Path,
+        every: int,
+        episodes: int,
+        seed: int,
+        stop: Callable[[], bool] = lambda: False,
     ) -> None:
         super().__init__()
+        self.stop = stop
         self.env_config = env_config
         self.run_dir = run_dir
         self.every = every
@@ -93,7 +117,7 @@ class PeriodicEval(BaseCallback):
         self._env: gym.Env[Any, Any] | None = None
 
     def _on_step(self) -> bool:
-        if self.num_timesteps - self.last < self.every:
+        if self.num_timesteps - self.last < self.every or self.stop():
             return True
         self.last = self.num_timesteps
         if self._env is None:
@@ -101,7 +125,11 @@ class PeriodicEval(BaseCallback):
         model = self.model
         act = deterministic(model)
         t0 = time.time()
-        runs = [run_episode(self._env, act, self.seed + k) for k in range(self.episodes)]
+        runs = []
+        for k in range(self.episodes):
+            if self.stop():
+                return True
+            runs.append(run_episode(self._env, act, self.seed + k))
         summary = summarise(runs)
         for key in ("success_rate", "collision", "alpha", "beta", "gamma", "timeout"):
             self.logger.record(f"eval/{key}", summary[key])

@@ -9,6 +9,8 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from lim2n.config import ConfigError
+
 
 class ScanCNN(BaseFeaturesExtractor):
     """A 1D CNN over the (merged) scan, concatenated with the other observation parts.
@@ -19,7 +21,7 @@ class ScanCNN(BaseFeaturesExtractor):
 
     def __init__(self, observation_space: spaces.Dict, scan_features: int = 128) -> None:
         if not isinstance(observation_space, spaces.Dict) or "scan" not in observation_space.spaces:
-            raise ValueError(
+            raise ConfigError(
                 "ScanCNN needs a Dict observation with a 'scan' part; set "
                 "observation.flatten: false and include the scan type"
             )

@@ -30,9 +30,11 @@ from typing import Any
 
 import numpy as np
 
+from lim2n.config import ConfigError
 from lim2n.envs.config import EnvConfig
+from lim2n.errors import InputError
 from lim2n.metrics import Policy
-from lim2n.policies.sb3 import deterministic, load_sac
+from lim2n.policies.sb3 import deterministic, load_sac, model_zip_data
 
 NAMES = ("planner", "gap", "random")
 """The built-in policies; anything else must be an SB3 SAC model ``.zip``."""
@@ -48,6 +50,10 @@ _LABELS = {
 _MODELS: dict[tuple[str, int], Any] = {}
 
 
+class PolicyError(InputError):
+    """A policy name that is none of :data:`NAMES` and no SB3 SAC model ``.zip``."""
+
+
 @dataclass(frozen=True)
 class PolicyRef:
     """A policy by name (:data:`NAMES`) or SB3 SAC model path, checked when made."""
@@ -59,10 +65,16 @@ class PolicyRef:
             return
         path = Path(self.name)
         if path.suffix != ".zip" or not path.is_file():
-            raise ValueError(
+            raise PolicyError(
                 f"policy {self.name!r}: use {', '.join(map(repr, NAMES))} or an existing "
                 "SB3 SAC model .zip"
             )
+        try:
+            model_zip_data(path, "policy")
+        except ConfigError as exc:
+            raise PolicyError(
+                f"{exc}; use {', '.join(map(repr, NAMES))} or a model train.py wrote"
+            ) from None
 
     @property
     def is_model(self) -> bool:
@@ -117,4 +129,4 @@ def sb3_policy(model: str | Path, torch_threads: int | None = None) -> Policy:
     return deterministic(_MODELS[key])
 
 
-__all__ = ["NAMES", "PolicyRef", "load_policy", "sb3_policy"]
+__all__ = ["NAMES", "PolicyError", "PolicyRef", "load_policy", "sb3_policy"]

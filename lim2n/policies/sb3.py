@@ -6,12 +6,19 @@ baselines work without them, so nothing here imports them at module load.
 
 from __future__ import annotations
 
+import json
+import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lim2n.config import ConfigError
 from lim2n.metrics import Policy
+
+# What SB3's save writes into every model zip: the JSON of its settings and the weights.
+_MODEL_MEMBERS = ("data", "policy.pth")
+_MAX_DATA_BYTES = 16 * 1024 * 1024
 
 
 def import_sb3() -> Any:
@@ -25,6 +32,33 @@ def import_sb3() -> Any:
             "(on a CPU machine install torch==2.13.0 first, see the README)"
         ) from exc
     return stable_baselines3
+
+
+def model_zip_data(path: str | Path, what: str = "model") -> dict[str, Any]:
+    """The settings SB3 saved in the model zip ``path`` (its ``data`` JSON: ``num_timesteps``,
+    ``n_envs``, ...), read without torch; a :class:`~lim2n.config.ConfigError` naming
+    ``what`` and the file when it is missing or not an SB3 model zip."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"{what} {p}: no such file; give an SB3 model .zip")
+    try:
+        with zipfile.ZipFile(p) as archive:
+            names = set(archive.namelist())
+            missing = [m for m in _MODEL_MEMBERS if m not in names]
+            if missing:
+                raise ConfigError(
+                    f"{what} {p}: not an SB3 model .zip (no {', '.join(missing)} inside)"
+                )
+            if archive.getinfo("data").file_size > _MAX_DATA_BYTES:
+                raise ConfigError(f"{what} {p}: its data entry is too large for an SB3 model")
+            data = json.loads(archive.read("data"))
+    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        raise ConfigError(f"{what} {p}: not an SB3 model .zip ({exc})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+        raise ConfigError(f"{what} {p}: its data entry is not SB3's JSON") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{what} {p}: its data entry is not SB3's JSON object")
+    return data
 
 
 def load_sac(path: str | Path, **kwargs: Any) -> Any:
@@ -44,4 +78,4 @@ def deterministic(model: Any) -> Policy:
     return act
 
 
-__all__ = ["deterministic", "import_sb3", "load_sac"]
+__all__ = ["deterministic", "import_sb3", "load_sac", "model_zip_data"]

@@ -14,8 +14,20 @@ The paper's sketch language (Intelligent Sensing Module):
 
 Strokes are resampled at an even spacing and lightly smoothed first, so uneven point
 spacing (a fast mouse, a touch screen) and hand jitter do not change the result. Bad input
-(fewer than two points, zero length, NaN or infinite coordinates, points off the map) is
-refused with a :class:`SketchError` naming the stroke, never dropped.
+(fewer than two points, zero length, values that are not numbers, NaN, infinite or huge
+coordinates, points off the map, more strokes, clicks or points than
+:class:`SketchConfig` allows) is refused with a :class:`SketchError` naming the stroke or
+click, never dropped.
+
+A loop that crosses itself is read by its enclosed areas. Small twists (hand jitter where
+the pen closes the loop) and further rounds of the same loop are ignored and the main area
+kept; a figure-8 — areas the stroke goes round in opposite directions, each big and round
+enough to be a loop of its own — is refused with a message asking for one loop per area,
+never shrunk to one lobe or a sliver. An outline that
+crosses itself more than ``max_crossings`` times is a scribble, not a loop: it is read as a
+route. A self-crossing outline is simplified (Douglas-Peucker, ``outline_tolerance``) and
+its crossings counted before any repair of the polygon, so the work is bounded; and the
+whole reading of a sketch has a CPU budget (``time_budget``), checked between steps.
 
 Example:
     >>> from lim2n.envs.static_map import StaticMap
@@ -28,13 +40,17 @@ Example:
 from __future__ import annotations
 
 import math
+import reprlib
+import time
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 from shapely.geometry import LineString, Point, Polygon
 
+from lim2n.config import ConfigError, num, validate
 from lim2n.envs.constraints import (
     Constraint,
     PotentialObstacle,
@@ -44,11 +60,13 @@ from lim2n.envs.constraints import (
 )
 from lim2n.envs.static_map import MapObject, Region, StaticMap
 from lim2n.envs.types import FloatArray
+from lim2n.errors import InputError
 
+IntArray = npt.NDArray[np.intp]
 ItemKind = Literal["potential_obstacle", "route", "safety_zone", "goal"]
 
 
-class SketchError(ValueError):
+class SketchError(InputError):
     """A stroke or click cannot be interpreted; the message names it and says what to do."""
 
     def __init__(self, message: str, stroke: int | None = None, click: int | None = None):
@@ -61,83 +79,81 @@ class SketchError(ValueError):
 
 @dataclass(frozen=True)
 class SketchConfig:
-    """Thresholds of stroke interpretation (metres unless noted)."""
+    """Thresholds of stroke interpretation (metres unless noted), and the limits of a sketch."""
 
-    spacing: float = 0.05
+    spacing: float = num(0.05, gt=0, le=1.0, unit="m")
     """Strokes are resampled to points this far apart along their length."""
-    max_samples: int = 1000
+    max_samples: int = num(1000, ge=8, le=10_000)
     """At most this many resampled points per stroke (long strokes get a coarser spacing)."""
-    smooth_window: int = 3
+    smooth_window: int = num(3, ge=1, le=101)
     """Points in the moving average that removes hand jitter (1: no smoothing)."""
-    min_length: float = 0.1
+    min_length: float = num(0.1, gt=0, unit="m")
     """Strokes shorter than this are refused as zero-length (a tap belongs in ``clicks``)."""
-    close_gap_fraction: float = 0.15
+    close_gap_fraction: float = num(0.15, ge=0, le=1)
     """A loop counts as closed when its ends are within this share of its length..."""
-    close_gap_max: float = 1.0
+    close_gap_max: float = num(1.0, gt=0, unit="m")
     """...and no further apart than this."""
-    overshoot_fraction: float = 0.25
+    overshoot_fraction: float = num(0.25, ge=0, lt=0.5)
     """Share of the length that may run past the closing point (or lead in before it) and
     be cut off; an overshoot that crosses the start is found by the crossing."""
-    min_compactness: float = 0.08
+    min_compactness: float = num(0.08, ge=0, le=1)
     """Least 4πA/P² (1 for a circle) of a closed loop; thinner "loops" (a line drawn there
     and back) are routes."""
-    min_area: float = 0.01
+    min_area: float = num(0.01, ge=0, unit="m²")
     """Least area in m² a closed loop must enclose."""
-    polygon_tolerance: float = 0.03
+    polygon_tolerance: float = num(0.03, gt=0, le=1.0, unit="m")
     """Douglas-Peucker tolerance of obstacle outlines."""
-    route_tolerance: float = 0.12
+    route_tolerance: float = num(0.12, gt=0, le=5.0, unit="m")
     """Douglas-Peucker tolerance of routes."""
-    waypoint_min_spacing: float = 0.4
+    waypoint_min_spacing: float = num(0.4, ge=0, unit="m")
     """Route waypoints closer than this to the previous one are dropped (the last is kept)."""
-    waypoint_max_spacing: float = 1.5
+    waypoint_max_spacing: float = num(1.5, gt=0, unit="m")
     """Long straight route legs get intermediate waypoints this far apart at most, so the
     robot follows the traced line rather than cutting corners between far points."""
-    extension_max_length: float = 2.5
-    """Longest stroke (start to end) read as a safety-zone extension line."""
-    extension_attach: float = 0.3
+    extension_max_length: float = num(2.5, gt=0, le=5.0, unit="m")
+    """Longest stroke (start to end) read as a safety-zone extension line (a safety zone's
+    margin is at most 5 m)."""
+    extension_attach: float = num(0.3, ge=0, unit="m")
     """An extension line starts within this distance of its outline."""
-    extension_outward: float = 0.6
+    extension_outward: float = num(0.6, ge=0, le=1)
     """An extension line gains at least this share of its length in distance from the
     outline (1: exactly perpendicular, 0.6: up to about 53° off the normal)."""
-    extension_straightness: float = 0.8
+    extension_straightness: float = num(0.8, ge=0, le=1)
     """Least ratio of start-to-end distance to drawn length of an extension line."""
-    bounds_tolerance: float = 0.05
+    bounds_tolerance: float = num(0.05, ge=0, le=10.0, unit="m")
     """Points may lie this far outside the map rectangle (a pen leaving the edge)."""
-    name_overlap: float = 0.3
+    name_overlap: float = num(0.3, ge=0, le=1)
     """A drawn outline that overlaps a map object by this share (intersection over union)
     takes the object's name; otherwise it is called ``sketch_<stroke number>``."""
+    max_strokes: int = num(64, ge=1, le=10_000)
+    """Most strokes in one sketch."""
+    max_clicks: int = num(64, ge=1, le=10_000)
+    """Most clicks in one sketch."""
+    max_points: int = num(4000, ge=2, le=1_000_000)
+    """Most points in one stroke as drawn (before resampling)."""
+    outline_tolerance: float = num(0.01, gt=0, le=1.0, unit="m")
+    """Douglas-Peucker tolerance of an outline that crosses itself, before its areas are
+    worked out (fewer corners, less work)."""
+    max_outline_vertices: int = num(500, ge=4, le=10_000)
+    """Most corners of a self-crossing outline after that simplification; more, or more
+    than ``max_crossings`` crossings, is a scribble (read as a route)."""
+    max_crossings: int = num(64, ge=0, le=1000)
+    """Most self-crossings of a loop's outline (hand jitter, a figure-8)."""
+    lobe_fraction: float = num(0.25, ge=0, le=1)
+    """A self-crossing loop with a second area that looks meant (at least ``min_area`` and
+    ``min_compactness``), lies beside its largest (not around or inside it, as when a loop
+    is drawn round twice) and is at least this share of it is a figure-8, and refused."""
+    time_budget: float = num(2.0, gt=0, le=600.0, unit="s")
+    """CPU seconds (of the calling thread) one sketch may take; more is refused with a
+    SketchError asking for fewer or simpler strokes."""
 
     def __post_init__(self) -> None:
-        positive = (
-            "spacing",
-            "min_length",
-            "close_gap_max",
-            "polygon_tolerance",
-            "route_tolerance",
-            "waypoint_max_spacing",
-            "extension_max_length",
-        )
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ValueError(f"SketchConfig.{name} must be > 0, got {getattr(self, name)}")
-        fractions = (
-            "close_gap_fraction",
-            "overshoot_fraction",
-            "min_compactness",
-            "extension_outward",
-            "extension_straightness",
-            "name_overlap",
-        )
-        for name in fractions:
-            value = getattr(self, name)
-            if not 0 <= value <= 1:
-                raise ValueError(f"SketchConfig.{name} must be in [0, 1], got {value}")
-        if self.overshoot_fraction >= 0.5:
-            raise ValueError("SketchConfig.overshoot_fraction must be < 0.5")
-        if self.smooth_window < 1 or self.max_samples < 8:
-            raise ValueError("SketchConfig needs smooth_window >= 1 and max_samples >= 8")
-        if not 0 <= self.waypoint_min_spacing < self.waypoint_max_spacing:
-            raise ValueError("SketchConfig needs 0 <= waypoint_min_spacing < waypoint_max_spacing")
+        validate(self, "SketchConfig")
+        if not self.waypoint_min_spacing < self.waypoint_max_spacing:
+            raise ConfigError(
+                "SketchConfig needs waypoint_min_spacing < waypoint_max_spacing, got "
+                f"{self.waypoint_min_spacing:g} and {self.waypoint_max_spacing:g} m"
+            )
 
 
 @dataclass(frozen=True)
@@ -220,32 +236,72 @@ class _Stroke:
 
 
 # -- validation -------------------------------------------------------------------------
-def _as_points(value: Any, where: str, stroke: int) -> FloatArray:
+class _Brief(reprlib.Repr):
+    """Short reprs of bad input for messages: a huge integer is not printed digit by digit
+    (which would be slow, and fails past 4300 digits), long lists and strings are cut."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.maxlist = self.maxtuple = 4
+        self.maxstring = self.maxother = 40
+
+    def repr_int(self, x: int, level: int) -> str:
+        if x.bit_length() > 64:
+            return f"<an integer of about {int(x.bit_length() * math.log10(2)) + 1} digits>"
+        return repr(x)
+
+
+_brief = _Brief().repr
+
+
+def _coordinate(v: Any) -> float | None:
+    """A coordinate as a float, or None when ``v`` is no number (a bool, a string, an int
+    too large for a float)."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return None
+    try:
+        return float(v)
+    except OverflowError:
+        return None
+
+
+def _point(p: Any) -> tuple[float, float] | None:
+    """An [x, y] pair as two floats (maybe not finite), or None when it is no such pair."""
+    if not (isinstance(p, list | tuple) and len(p) == 2):
+        return None
+    x, y = _coordinate(p[0]), _coordinate(p[1])
+    return None if x is None or y is None else (x, y)
+
+
+def _as_points(value: Any, where: str, stroke: int, cfg: SketchConfig) -> FloatArray:
     """A (k, 2) float array from a list of [x, y], or a SketchError naming ``where``."""
     if not isinstance(value, list | tuple):
         raise SketchError(
             f"{where}: expected a list of [x, y] points in metres, got {type(value).__name__}",
             stroke,
         )
-    for k, p in enumerate(value):
-        ok = isinstance(p, list | tuple) and len(p) == 2
-        if ok:
-            ok = all(isinstance(v, int | float) and not isinstance(v, bool) for v in p)
-        if not ok:
-            raise SketchError(
-                f"stroke {stroke}, point {k} (strokes[{stroke}][{k}]): expected [x, y] "
-                f"(two numbers, metres), got {p!r}",
-                stroke,
-            )
-    pts = np.asarray(value, dtype=np.float64).reshape(-1, 2)
-    bad = ~np.isfinite(pts).all(axis=1)
-    if bad.any():
-        k = int(np.argmax(bad))
+    if len(value) > cfg.max_points:
         raise SketchError(
-            f"stroke {stroke}, point {k} (strokes[{stroke}][{k}]): coordinates must be finite "
-            f"numbers, got {value[k]!r}",
+            f"{where}: has {len(value)} points, more than the {cfg.max_points} a stroke may "
+            "have; draw it as several strokes or send fewer points",
             stroke,
         )
+    pts = np.empty((len(value), 2), dtype=np.float64)
+    for k, p in enumerate(value):
+        xy = _point(p)
+        if xy is None:
+            raise SketchError(
+                f"stroke {stroke}, point {k} (strokes[{stroke}][{k}]): expected [x, y] "
+                f"(two numbers, metres), got {_brief(p)}",
+                stroke,
+            )
+        if not (math.isfinite(xy[0]) and math.isfinite(xy[1])):
+            raise SketchError(
+                f"stroke {stroke}, point {k} (strokes[{stroke}][{k}]): coordinates must be "
+                f"finite numbers, got {_brief(p)}",
+                stroke,
+            )
+        pts[k] = xy
     return pts
 
 
@@ -275,14 +331,16 @@ def _extent(smap: StaticMap) -> str:
 
 def _click(raw: Any, k: int, smap: StaticMap, cfg: SketchConfig) -> tuple[float, float]:
     where = f"click {k} (clicks[{k}])"
-    ok = isinstance(raw, list | tuple) and len(raw) == 2
-    if ok:
-        ok = all(isinstance(v, int | float) and not isinstance(v, bool) for v in raw)
-    if not ok:
-        raise SketchError(f"{where}: expected [x, y] (two numbers, metres), got {raw!r}", click=k)
-    x, y = float(raw[0]), float(raw[1])
+    xy = _point(raw)
+    if xy is None:
+        raise SketchError(
+            f"{where}: expected [x, y] (two numbers, metres), got {_brief(raw)}", click=k
+        )
+    x, y = xy
     if not (math.isfinite(x) and math.isfinite(y)):
-        raise SketchError(f"{where}: coordinates must be finite numbers, got {raw!r}", click=k)
+        raise SketchError(
+            f"{where}: coordinates must be finite numbers, got {_brief(raw)}", click=k
+        )
     tol = cfg.bounds_tolerance
     x0, y0, x1, y1 = smap.bounds
     if not (x0 - tol <= x <= x1 + tol and y0 - tol <= y <= y1 + tol):
@@ -291,6 +349,25 @@ def _click(raw: Any, k: int, smap: StaticMap, cfg: SketchConfig) -> tuple[float,
             click=k,
         )
     return x, y
+
+
+class _Budget:
+    """The CPU time one sketch may take, checked between steps: a request whose client has
+    gone cannot keep a server busy for long."""
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds = seconds
+        # Thread CPU time: what this request costs, whatever else the process is doing.
+        self.start = time.thread_time()
+
+    def check(self, stroke: int | None = None) -> None:
+        if time.thread_time() - self.start > self.seconds:
+            at = f" (at stroke {stroke})" if stroke is not None else ""
+            raise SketchError(
+                f"this sketch takes too long to read: more than {self.seconds:g} s of CPU"
+                f"{at}; draw fewer or simpler strokes",
+                stroke,
+            )
 
 
 # -- geometry helpers -------------------------------------------------------------------
@@ -322,15 +399,23 @@ def _resample(pts: FloatArray, cfg: SketchConfig) -> FloatArray:
     return out
 
 
-def _crossings(pts: FloatArray) -> list[tuple[int, int, float, float]]:
-    """Self-intersections of a polyline: (i, j, t, u) with segment i crossing segment j > i+1
-    at parameters t and u along them."""
+def _crossings(pts: FloatArray) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
+    """Self-intersections of a polyline: arrays (i, j, t, u), segment i crossing segment
+    j > i+1 at parameters t and u along them, in order of (i, j)."""
     a, b = pts[:-1], pts[1:]
-    d = b - a
     n = len(a)
     if n < 3:
-        return []
-    i, j = np.triu_indices(n, k=2)
+        none = np.zeros(0, dtype=np.intp)
+        return none, none, np.zeros(0), np.zeros(0)
+    # Only segments whose bounding boxes overlap can cross; an R-tree finds those pairs, so
+    # a long stroke costs about its length, not its length squared.
+    segments = shapely.linestrings(np.stack([a, b], axis=1))
+    i, j = shapely.STRtree(segments).query(segments)
+    keep = j >= i + 2
+    i, j = i[keep], j[keep]
+    order = np.lexsort((j, i))
+    i, j = i[order], j[order]
+    d = b - a
     di, dj = d[i], d[j]
     denom = di[:, 0] * dj[:, 1] - di[:, 1] * dj[:, 0]
     w = a[j] - a[i]
@@ -338,11 +423,22 @@ def _crossings(pts: FloatArray) -> list[tuple[int, int, float, float]]:
         t = (w[:, 0] * dj[:, 1] - w[:, 1] * dj[:, 0]) / denom
         u = (w[:, 0] * di[:, 1] - w[:, 1] * di[:, 0]) / denom
     hit = (np.abs(denom) > 1e-12) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
-    return [(int(i[k]), int(j[k]), float(t[k]), float(u[k])) for k in np.flatnonzero(hit)]
+    return i[hit], j[hit], t[hit], u[hit]
 
 
-def _closed_loop(pts: FloatArray, cfg: SketchConfig) -> FloatArray | None:
-    """The loop a stroke closes, as an outline (k, 2), or None for an open stroke.
+@dataclass
+class _Outline:
+    """The loop a stroke closes, and what was cut off it."""
+
+    points: FloatArray
+    """The outline (k, 2)."""
+    rest: FloatArray | None = None
+    """Lead-in and overshoot joined at the crossing that closes the loop (None when the
+    loop closes by a gap): a second loop there makes the stroke a figure-8."""
+
+
+def _closed_loop(pts: FloatArray, cfg: SketchConfig) -> _Outline | None:
+    """The loop a stroke closes, or None for an open stroke.
 
     A loop closes by crossing itself (an overshoot past the start) or by its ends coming
     within a small gap; a short lead-in before the loop and overshoot after it are cut off.
@@ -350,17 +446,22 @@ def _closed_loop(pts: FloatArray, cfg: SketchConfig) -> FloatArray | None:
     s = _arc_length(pts)
     length = float(s[-1])
     spare = cfg.overshoot_fraction * length
-    best: FloatArray | None = None
-    best_len = 0.0
+    best: _Outline | None = None
     seg = np.diff(s)
-    for i, j, t, u in _crossings(pts):
-        head = s[i] + t * seg[i]
-        tail = length - (s[j] + u * seg[j])
+    ci, cj, ct, cu = _crossings(pts)
+    if len(ci):
+        head = s[ci] + ct * seg[ci]
+        tail = length - (s[cj] + cu * seg[cj])
         loop_len = length - head - tail
-        if head <= spare and tail <= spare and loop_len > best_len:
+        ok = (head <= spare) & (tail <= spare) & (loop_len > 0)
+        if ok.any():
+            k = int(np.argmax(np.where(ok, loop_len, -np.inf)))
+            i, j, t = int(ci[k]), int(cj[k]), float(ct[k])
             cross = pts[i] + t * (pts[i + 1] - pts[i])
-            best = np.concatenate([[cross], pts[i + 1 : j + 1]])
-            best_len = loop_len
+            best = _Outline(
+                np.concatenate([[cross], pts[i + 1 : j + 1]]),
+                np.concatenate([[cross], pts[j + 1 :], pts[: i + 1]]),
+            )
     if best is None:
         head_idx = np.flatnonzero(s <= spare)
         tail_idx = np.flatnonzero(s >= length - spare)
@@ -371,29 +472,127 @@ def _closed_loop(pts: FloatArray, cfg: SketchConfig) -> FloatArray | None:
         if ok.any():
             score = np.where(ok, spans, -np.inf)
             a, b = np.unravel_index(int(np.argmax(score)), score.shape)
-            best = pts[head_idx[a] : tail_idx[b] + 1]
-    if best is None or len(best) < 3:
+            best = _Outline(pts[head_idx[a] : tail_idx[b] + 1])
+    if best is None or len(best.points) < 3:
         return None
     return best
 
 
-def _loop_polygon(outline: FloatArray, cfg: SketchConfig) -> Polygon | None:
-    """A simple, counter-clockwise polygon of a closed outline, or None when the outline
-    encloses too little (a line drawn there and back)."""
+def _polygons(geom: shapely.Geometry) -> list[Polygon]:
+    """The polygons in a geometry (make_valid may nest them in collections)."""
+    if isinstance(geom, Polygon):
+        return [geom] if not geom.is_empty else []
+    return [p for part in getattr(geom, "geoms", []) for p in _polygons(part)]
+
+
+def _compactness(area: float, perimeter: float) -> float:
+    """4πA/P²: 1 for a circle, near 0 for a sliver."""
+    return 4 * math.pi * area / perimeter**2 if perimeter > 0 else 0.0
+
+
+def _meant(poly: Polygon, cfg: SketchConfig) -> bool:
+    """Whether an enclosed area is big and round enough to have been drawn as a loop."""
+    return poly.area >= cfg.min_area and (
+        _compactness(poly.area, poly.exterior.length) >= cfg.min_compactness
+    )
+
+
+def _figure_eight(where: str, stroke: int, areas: int) -> SketchError:
+    return SketchError(
+        f"{where}: the loop crosses itself and encloses {areas} separate areas (a "
+        "figure-8); draw each area as a loop of its own that does not cross itself",
+        stroke,
+    )
+
+
+def _winding(ring: FloatArray, point: Point) -> int:
+    """How many times ``ring`` (k, 2, not repeating its first corner) winds round
+    ``point``: positive counter-clockwise. The lobes of a figure-8 wind opposite ways; a
+    loop drawn round twice winds the same way twice."""
+    d = ring - np.array([point.x, point.y])
+    angles = np.arctan2(d[:, 1], d[:, 0])
+    turns = np.diff(np.append(angles, angles[0]))
+    return round(float(np.sum((turns + math.pi) % math.tau - math.pi)) / math.tau)
+
+
+def _areas(outline: FloatArray, cfg: SketchConfig) -> list[tuple[Polygon, int]] | None:
+    """The areas an outline encloses, largest first, each with how the outline winds
+    round it; None for a scribble (too many corners or crossings to be a loop)."""
     poly = Polygon(outline)
+    if poly.is_valid:
+        return [(poly, _winding(outline, poly.representative_point()))]
+    ring = LineString(np.concatenate([outline, outline[:1]]))
+    # Simplified first, and its crossings counted: repairing a polygon (make_valid) costs
+    # far more than linear time in its crossings, and a scribble has thousands.
+    simple = ring.simplify(cfg.outline_tolerance, preserve_topology=False)
+    coords = np.asarray(simple.coords, dtype=np.float64)
+    if len(coords) < 4 or len(coords) - 1 > cfg.max_outline_vertices:
+        return None
+    ci, cj, _, _ = _crossings(coords)
+    # The ring's first and last sides meet where it closes: that is no crossing.
+    crossings = int(np.count_nonzero(~((ci == 0) & (cj == len(coords) - 2))))
+    if crossings > cfg.max_crossings:
+        return None
+    faces = sorted(_polygons(shapely.make_valid(Polygon(coords))), key=lambda g: -g.area)
+    return [(g, _winding(coords[:-1], g.representative_point())) for g in faces]
+
+
+def _other_lobes(
+    main: tuple[Polygon, int], areas: list[tuple[Polygon, int]], cfg: SketchConfig
+) -> int:
+    """How many of ``areas`` are lobes of a figure-8 beside the ``main`` one: meant (big
+    and round enough to be drawn as a loop), at least ``lobe_fraction`` of it, and wound
+    the other way round."""
+    poly, wind = main
+    return sum(
+        1
+        for g, w in areas
+        if w * wind < 0 and g.area >= cfg.lobe_fraction * poly.area and _meant(g, cfg)
+    )
+
+
+def _main_area(outline: FloatArray, cfg: SketchConfig, where: str, stroke: int) -> Polygon | None:
+    """The area a self-crossing outline encloses: the largest one when the others are
+    twists of the hand or more rounds of the same loop; None for a scribble; a
+    SketchError for a figure-8."""
+    areas = _areas(outline, cfg)
+    if not areas:
+        return None
+    others = _other_lobes(areas[0], areas[1:], cfg)
+    if others and _meant(areas[0][0], cfg):
+        raise _figure_eight(where, stroke, 1 + others)
+    return Polygon(areas[0][0].exterior)
+
+
+def _loop_polygon(outline: _Outline, cfg: SketchConfig, where: str, stroke: int) -> Polygon | None:
+    """A simple, counter-clockwise polygon of a closed outline, or None when the outline
+    encloses too little (a line drawn there and back) or is a scribble; a SketchError for
+    a figure-8."""
+    pts = outline.points
+    poly = Polygon(pts)
     if not poly.is_valid:
         # A hand-drawn loop may cross itself in small places; keep the main area.
-        fixed = shapely.make_valid(poly)
-        parts = [g for g in getattr(fixed, "geoms", [fixed]) if isinstance(g, Polygon)]
-        if not parts:
+        main = _main_area(pts, cfg, where, stroke)
+        if main is None:
             return None
-        poly = max(parts, key=lambda g: g.area)
-        poly = Polygon(poly.exterior)
-    perimeter = float(LineString(outline).length) + float(np.hypot(*(outline[-1] - outline[0])))
-    if poly.area < cfg.min_area or 4 * math.pi * poly.area / perimeter**2 < cfg.min_compactness:
+        poly = main
+    perimeter = float(LineString(pts).length) + float(np.hypot(*(pts[-1] - pts[0])))
+    if poly.area < cfg.min_area or _compactness(poly.area, perimeter) < cfg.min_compactness:
         return None
+    if outline.rest is not None and len(outline.rest) >= 3:
+        # A figure-8 started inside one lobe closes on its middle crossing: the other lobe
+        # is what was cut off as lead-in and overshoot, wound the other way round.
+        rest = _areas(outline.rest, cfg)
+        main = (poly, _winding(pts, poly.representative_point()))
+        if rest and _other_lobes(main, rest[:1], cfg):
+            raise _figure_eight(where, stroke, 2)
     simple = poly.simplify(cfg.polygon_tolerance, preserve_topology=True)
-    if not isinstance(simple, Polygon) or not simple.is_valid or len(vertices(simple)) < 3:
+    if (
+        not isinstance(simple, Polygon)
+        or not simple.is_valid
+        or len(vertices(simple)) < 3
+        or simple.area < cfg.min_area
+    ):
         simple = poly
     return shapely.geometry.polygon.orient(simple, 1.0)
 
@@ -468,10 +667,10 @@ def parse_sketch_json(data: Any) -> tuple[list[Any], list[Any]]:
             'sketch JSON must be an object {"strokes": [[[x, y], ...], ...], '
             '"clicks": [[x, y], ...]}'
         )
-    unknown = sorted(set(data) - {"strokes", "clicks"})
+    unknown = [k for k in data if k not in ("strokes", "clicks")]
     if unknown:
         raise SketchError(
-            f"sketch JSON: unknown key {unknown[0]!r}; expected 'strokes' and 'clicks'"
+            f"sketch JSON: unknown key {_brief(unknown[0])}; expected 'strokes' and 'clicks'"
         )
     strokes = data.get("strokes")
     clicks = data.get("clicks")
@@ -503,12 +702,29 @@ def interpret_strokes(
     smap: StaticMap,
     config: SketchConfig | None = None,
 ) -> SketchResult:
-    """Strokes (lists of [x, y]) and clicks ([x, y]) in map metres to a :class:`SketchResult`."""
+    """Strokes (lists of [x, y]) and clicks ([x, y]) in map metres to a :class:`SketchResult`.
+
+    Raises :class:`SketchError` naming the first stroke or click that cannot be read, and
+    when the sketch has more strokes or clicks than ``config`` allows or takes longer than
+    its ``time_budget``.
+    """
     cfg = config or SketchConfig()
+    budget = _Budget(cfg.time_budget)
+    for what, given, cap in (
+        ("strokes", strokes, cfg.max_strokes),
+        ("clicks", clicks, cfg.max_clicks),
+    ):
+        if not isinstance(given, list | tuple):
+            raise SketchError(f"sketch: {what!r} must be a list, got {type(given).__name__}")
+        if len(given) > cap:
+            raise SketchError(
+                f"sketch: {len(given)} {what}, more than the {cap} a sketch may have; "
+                f"send fewer {what}"
+            )
     parsed: list[_Stroke] = []
     for k, raw in enumerate(strokes):
         where = f"stroke {k} (strokes[{k}])"
-        pts = _as_points(raw, where, k)
+        pts = _as_points(raw, where, k, cfg)
         if len(pts) < 2:
             raise SketchError(
                 f"{where}: has {len(pts)} point{'s' if len(pts) != 1 else ''}; a stroke needs "
@@ -524,12 +740,16 @@ def interpret_strokes(
                 k,
             )
         parsed.append(_Stroke(k, pts, _resample(pts, cfg), length))
+        budget.check(k)
     goals = [_click(raw, k, smap, cfg) for k, raw in enumerate(clicks)]
 
     for st in parsed:
         outline = _closed_loop(st.points, cfg)
         if outline is not None:
-            st.loop = _loop_polygon(outline, cfg)
+            st.loop = _loop_polygon(
+                outline, cfg, f"stroke {st.index} (strokes[{st.index}])", st.index
+            )
+        budget.check(st.index)
     loops = [st for st in parsed if st.loop is not None]
     consumed: set[int] = set()
     for st in parsed:
@@ -538,6 +758,7 @@ def interpret_strokes(
             if owner is not None:
                 owner.extensions.append(st.index)
                 consumed.add(st.index)
+            budget.check(st.index)
 
     items: list[SketchItem] = []
     for st in parsed:
@@ -562,6 +783,7 @@ def interpret_strokes(
             items.append(
                 SketchItem("route", name, (st.index,), waypoints=_route_waypoints(st.points, cfg))
             )
+        budget.check(st.index)
     for k, xy in enumerate(goals):
         items.append(SketchItem("goal", "goal", click=k, xy=xy))
     return SketchResult(tuple(items))

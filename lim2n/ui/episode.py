@@ -7,7 +7,7 @@ import math
 import threading
 import time
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator, Iterator
 from typing import Any, Literal
 
 import numpy as np
@@ -54,7 +54,11 @@ class Episode:
         """Manual command in action units: [-1, 0] stands still."""
         self.stop_requested = False
         self.streaming = False
+        """Someone has begun to watch (the stream was claimed)."""
         self.finished = False
+        """The outcome was computed (or the stream ended early)."""
+        self.left = False
+        """The watcher went away before the end; the episode will not go on."""
         self.created = time.monotonic()
         self._lock = threading.Lock()
         self.obs, info = env.reset(seed=seed, options=options)
@@ -117,22 +121,37 @@ class Episode:
             "checkpoints": [list(cp.xy) for cp in u.checkpoints],
         }
 
-    def events(self, sleep: Callable[[float], None] = time.sleep) -> Iterator[str]:
-        """Run the episode, yielding server-sent events: ``start``, ``frame``s, ``outcome``.
+    @property
+    def over(self) -> bool:
+        """Finished, or left by its watcher: its place may be taken."""
+        return self.finished or self.left
+
+    def claim(self) -> bool:
+        """Begin watching; False when it is already watched or over."""
+        with self._lock:
+            if self.streaming or self.over:
+                return False
+            self.streaming = True
+            return True
+
+    def leave(self) -> None:
+        """The watcher went away (or the run was dropped): a run not yet finished stops."""
+        if not self.finished:
+            self.stop_requested = True
+            self.left = True
+
+    def paced(self) -> Generator[tuple[str, float], None, None]:
+        """Run the claimed episode: its server-sent events (``start``, ``frame``s,
+        ``outcome``), each with the seconds to wait after sending it.
 
         ``speed`` times real time (0: as fast as it computes); at higher speeds only every
         few steps is sent, so the page gets at most about 20 frames a second.
         """
-        with self._lock:
-            if self.streaming or self.finished:
-                yield sse("error", {"error": "this run is already being watched or is over"})
-                return
-            self.streaming = True
         dt = float(self.env.config.dt)
         stride = 5 if self.speed == 0 else max(1, math.ceil(self.speed / 2))
         try:
-            yield sse("start", self.start_event())
-            yield sse("frame", self._frame())
+            yield sse("start", self.start_event()), 0.0
+            yield sse("frame", self._frame()), 0.0
             info: dict[str, Any] = {}
             truncated = False
             while True:
@@ -147,11 +166,24 @@ class Episode:
                     self.path_m = float(info["path_length"])
                     if terminated or truncated or self.stop_requested:
                         break
-                yield sse("frame", self._frame())
-                if terminated or truncated or self.stop_requested:
+                over = terminated or truncated or self.stop_requested
+                wait = 0.0
+                if not over and self.speed > 0:
+                    wait = max(0.0, dt * stride / self.speed - (time.monotonic() - tick))
+                yield sse("frame", self._frame()), wait
+                if over:
                     break
-                if self.speed > 0:
-                    sleep(max(0.0, dt * stride / self.speed - (time.monotonic() - tick)))
-            yield sse("outcome", self._outcome(info, truncated))
+            yield sse("outcome", self._outcome(info, truncated)), 0.0
         finally:
             self.finished = True
+
+    def events(self, sleep: Callable[[float], None] = time.sleep) -> Iterator[str]:
+        """Claim and run the episode, yielding its server-sent events and sleeping between
+        frames (:meth:`paced`)."""
+        if not self.claim():
+            yield sse("error", {"error": "this run is already being watched or is over"})
+            return
+        for event, wait in self.paced():
+            yield event
+            if wait > 0:
+                sleep(wait)

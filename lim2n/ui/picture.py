@@ -37,6 +37,15 @@ def _load(name_or_path: str, stamp: int) -> StaticMap:
     return StaticMap.load(name_or_path)
 
 
+def picture_scale(smap: StaticMap, pixels_per_metre: int, max_side: int = 4000) -> float:
+    """Pixels per metre of the picture: ``pixels_per_metre``, or less for a map so large
+    that its picture would be over ``max_side`` pixels on its longer side."""
+    longest = max(smap.width, smap.height)
+    if longest * pixels_per_metre <= max_side:
+        return pixels_per_metre
+    return max_side / longest
+
+
 def _grey(smap: StaticMap, w: int, h: int) -> np.ndarray:
     """The map's static occupancy at picture size: the grid's cells, or free space."""
     grid = smap.grid
@@ -49,13 +58,14 @@ def _grey(smap: StaticMap, w: int, h: int) -> np.ndarray:
     return np.asarray(cv2.resize(shade.astype(np.uint8), (w, h), interpolation=cv2.INTER_NEAREST))
 
 
-def map_picture(c: Choice, pixels_per_metre: int) -> bytes:
+def map_picture(c: Choice, pixels_per_metre: int, max_side: int = 4000) -> bytes:
     """PNG of the map as the robot knows it (with the test's clutter), one pixel per
-    ``1 / pixels_per_metre`` m, and a light one-metre grid over the free space."""
+    ``1 / pixels_per_metre`` m (less for a large map, :func:`picture_scale`), and a light
+    one-metre grid over the free space."""
     smap = load_map(c.map)
     x0, y0, x1, y1 = smap.bounds
-    ppm = float(pixels_per_metre)
-    w, h = round(smap.width * ppm), round(smap.height * ppm)
+    ppm = float(picture_scale(smap, pixels_per_metre, max_side))
+    w, h = max(1, round(smap.width * ppm)), max(1, round(smap.height * ppm))
     img = _grey(smap, w, h)
     shift = 4  # sub-pixel precision for OpenCV's integer drawing
     scale = float(1 << shift)
@@ -87,9 +97,10 @@ def map_picture(c: Choice, pixels_per_metre: int) -> bytes:
     return bytes(png.tobytes())
 
 
-def map_info(c: Choice, pixels_per_metre: int) -> dict[str, Any]:
+def map_info(c: Choice, pixels_per_metre: int, max_side: int = 4000) -> dict[str, Any]:
     """The semantic map for the page: its rectangle (bounds and origin in the map frame),
-    labelled objects and regions, walls, people, and the test's start and clutter."""
+    the picture's scale, labelled objects and regions, walls, people, and the test's start
+    and clutter."""
     smap = load_map(c.map)
     return {
         "name": smap.name,
@@ -98,7 +109,7 @@ def map_info(c: Choice, pixels_per_metre: int) -> dict[str, Any]:
         "origin": list(smap.origin),
         "bounds": list(smap.bounds),
         "occupancy": smap.grid is not None,
-        "pixels_per_metre": pixels_per_metre,
+        "pixels_per_metre": picture_scale(smap, pixels_per_metre, max_side),
         "objects": [
             {
                 "name": o.name,

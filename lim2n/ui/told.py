@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from lim2n.envs.static_map import StaticMap
 from lim2n.plan import ParseFn, Plan, fuse, parse_text, read_sketch
 from lim2n.sketch.strokes import SketchConfig, SketchResult
 
@@ -42,9 +43,11 @@ def tell(
     backend: str,
     sketch_config: SketchConfig | None = None,
     via_radius: float = 0.5,
+    smap: StaticMap | None = None,
 ) -> Told:
-    """The instruction and the sketch fused (:func:`lim2n.plan.fuse`), as the page shows it."""
-    sketch = read_sketch(strokes, clicks, map_name, sketch_config)
+    """The instruction and the sketch fused (:func:`lim2n.plan.fuse`), as the page shows it;
+    ``smap`` is ``map_name`` already loaded (the server keeps its maps)."""
+    sketch = read_sketch(strokes, clicks, smap or map_name, sketch_config)
     plan = fuse(parse_text(instruction, map_name, backend, parse, via_radius), sketch, via_radius)
     return Told(plan, () if plan.clarify else _items(plan, sketch))
 
