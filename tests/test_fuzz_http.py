@@ -9,11 +9,9 @@ make room for another; Host and Origin must name this server.
 
 from __future__ import annotations
 
-import io
 import json
 import re
 import threading
-import wave
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -27,6 +25,7 @@ pytest.importorskip("httpx", reason="FastAPI's TestClient needs httpx (the 'ui' 
 from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from test_ui import wav_bytes
 
 from lim2n.cli import main
 from lim2n.config import ConfigError
@@ -48,16 +47,6 @@ INSTRUCTIONS = [
 ]
 BODY_KEYS = ["strokes", "clicks", "scenario", "instruction", "seed", "speed", "driver"]
 HEX = "0123456789abcdef"
-
-
-def wav_bytes(seconds: float = 0.5, rate: int = 16000) -> bytes:
-    buf = io.BytesIO()
-    with wave.open(buf, "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(rate)
-        w.writeframes(b"\x00\x00" * int(seconds * rate))
-    return buf.getvalue()
 
 
 def fake_transcribe(path: Path, map_name: str) -> str:

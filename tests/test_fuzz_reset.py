@@ -62,24 +62,15 @@ point = st.one_of(
     st.tuples(number, number),
     junk,
 )
-polygon = st.one_of(
-    st.lists(point, min_size=0, max_size=5),
-    st.builds(
-        lambda x, y, w, h: [[x, y], [x + w, y], [x + w, y + h], [x, y + h]],
-        st.floats(-1, 10),
-        st.floats(-1, 8),
-        st.floats(0, 2),
-        st.floats(0, 2),
-    ),
-    st.builds(
-        lambda x, y, w, h: [[x, y], [x + w, y], [x + w, y + h], [x, y + h]],
-        st.floats(-1, 10),
-        st.floats(-1, 8),
-        st.floats(0, 2),
-        st.floats(0, 2),
-    ),
-    junk,
+rectangle = st.builds(
+    lambda x, y, w, h: [[x, y], [x + w, y], [x + w, y + h], [x, y + h]],
+    st.floats(-1, 10),
+    st.floats(-1, 8),
+    st.floats(0, 2),
+    st.floats(0, 2),
 )
+# Rectangles twice: mostly sound polygons, so that the deeper checks are reached too.
+polygon = st.one_of(st.lists(point, min_size=0, max_size=5), rectangle, rectangle, junk)
 constraint = st.one_of(
     st.fixed_dictionaries(
         {"kind": st.sampled_from(["potential_obstacle", "safety_zone"]), "polygon": polygon},
