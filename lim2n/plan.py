@@ -183,10 +183,14 @@ class Plan:
             raise PlanError(f"{where}.clarify: expected a question or null, got {clarify!r}")
         if fields["task"] not in TASKS:
             raise PlanError(f"{where}.task: expected one of {TASKS}, got {fields['task']!r}")
+        # Whatever made the JSON, a goal or via point in a told hazard asks, never runs.
+        question = clarify or _hazard(
+            fields["goal_name"], fields["goal"], fields["via"], constraints
+        )
         return cls(
             **fields,
             constraints=constraints,
-            clarify=clarify or None,
+            clarify=question or None,
             sources=Sources(
                 goal="text" if fields["goal"] is not None else None,
                 via=(TEXT,) * len(fields["via"]),
@@ -234,6 +238,16 @@ def fuse(text: Plan | None, sketch: SketchResult | None, via_radius: float = 0.5
         ),
     )
     if plan.clarify is None:
+        # A click or a route must not land in a zone the text or the sketch keeps out of.
+        question = _hazard(
+            goal_name if goal_from == "text" else "",
+            goal if plan.task != "follow" else None,
+            via,
+            plan.constraints,
+        )
+        if question is not None:
+            return replace(plan, clarify=question)
+    if plan.clarify is None:
         if plan.goal is None and plan.task in ("goto", "guide"):
             raise PlanError(NO_GOAL)
         plan.mission()
@@ -243,6 +257,22 @@ def fuse(text: Plan | None, sketch: SketchResult | None, via_radius: float = 0.5
 def _sources(given: tuple[Source, ...], items: tuple[Any, ...]) -> tuple[Source, ...]:
     """The sources of a text plan's items (a plan built by hand names none: text)."""
     return given if len(given) == len(items) else (TEXT,) * len(items)
+
+
+def _hazard(
+    goal_name: str,
+    goal: tuple[float, float] | None,
+    via: Sequence[ViaPoint],
+    constraints: Sequence[Constraint],
+) -> str | None:
+    """The language layer's map-free safety check (:func:`lim2n.llm.checks.hazard_question`):
+    the question when the goal or a via point is a place the plan keeps away from or lies
+    inside one of its constraints, else None."""
+    if not constraints or (goal is None and not via):
+        return None
+    from lim2n.llm.checks import hazard_question
+
+    return hazard_question(goal_name, goal, [(v.name, v.xy) for v in via], constraints)
 
 
 def _asks_for_goal(question: str) -> bool:

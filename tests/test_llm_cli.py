@@ -31,6 +31,44 @@ def test_parse_stdin_one_per_line() -> None:
     assert plans[2]["clarify"] and "piano" in plans[2]["clarify"]
 
 
+def test_parse_batch_goes_on_past_a_bad_line() -> None:
+    # One line too long, one not UTF-8: each prints an error object, the rest still parse.
+    lines = b"Go to the fridge.\n" + b"x" * 10_001 + b"\n\xff\xfe\nFollow Robin.\n"
+    out = subprocess.run([*PY, "parse", "--json", "-"], input=lines, capture_output=True)
+    assert out.returncode == 1
+    rows = [json.loads(line) for line in out.stdout.decode().splitlines()]
+    assert [sorted(r) for r in rows[1:3]] == [["error"], ["error"]]
+    assert "line 2" in rows[1]["error"] and "10,001 characters" in rows[1]["error"]
+    assert "line 3" in rows[2]["error"]
+    assert rows[0]["goal"]["name"] == "fridge" and rows[3]["task"] == "follow"
+
+
+def test_parse_batch_of_good_lines_exits_0() -> None:
+    out = subprocess.run(
+        [*PY, "parse", "--json", "-"], input="go to the sofa\n", capture_output=True, text=True
+    )
+    assert out.returncode == 0 and json.loads(out.stdout)["goal"]["name"] == "sofa"
+
+
+def test_parse_explain_prints_plan_and_roles(capsys: pytest.CaptureFixture[str]) -> None:
+    text = "Guide Alex to the fridge via the sofa, and keep 40 cm from the box."
+    assert main(["parse", "--explain", text]) == 0
+    first, header, *rows = capsys.readouterr().out.splitlines()
+    assert json.loads(first)["goal"]["name"] == "fridge"
+    assert header.split() == ["role", "words", "map", "name"]
+    table = {r.split()[0]: r for r in rows}
+    assert table["goal"].endswith("fridge") and "to fridge" in table["goal"]
+    assert table["via"].endswith("sofa") and table["person"].endswith("VIP 2")
+    assert table["avoid"].endswith("box (0.4 m)") and "0.4 m from" in table["avoid"]
+
+
+def test_parse_explain_needs_the_rules_backend() -> None:
+    out = subprocess.run(
+        [*PY, "parse", "--explain", "go", "--backend", "openai"], capture_output=True, text=True
+    )
+    assert out.returncode != 0 and "--explain needs --backend rules" in out.stderr
+
+
 def test_parse_map_yaml_path(tmp_path: Path) -> None:
     m = tmp_path / "room.yaml"
     m.write_text("size: [4, 4]\nobjects:\n  - {name: lamp, center: [1, 1], size: [0.3, 0.3]}\n")

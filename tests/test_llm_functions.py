@@ -159,7 +159,7 @@ def test_no_free_spot_is_a_clear_error(tmp_path: Path) -> None:
 
 def test_ambiguous_reference_asks_naming_candidates(two_tables: Path) -> None:
     plan = parse_instruction("Go to the table", two_tables)
-    assert plan["clarify"] == "Which table do you mean: the coffee table or the dining table?"
+    assert plan["clarify"] == "Which table do you mean: the dining table or the coffee table?"
     plan = parse_instruction("go to the low table and avoid the rug", two_tables)
     assert plan["clarify"] is None and plan["goal"]["name"] == "coffee_table"
     assert plan["constraints"][0]["kind"] == "potential_obstacle"

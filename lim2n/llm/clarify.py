@@ -89,9 +89,24 @@ def unknown_reference(smap: SemanticMap, phrase: str, role: Role) -> str:
 
 
 def which_object(smap: SemanticMap, said: str, objects: Iterable[str]) -> str:
-    """A reference fits several objects ("the table" with two tables)."""
-    options = " or ".join(f"the {smap.spoken_name(o)}" for o in objects)
-    return f"Which {said} do you mean: {options}?"
+    """A reference fits several places ("the chair" with chair 1, chair 2 and the baby
+    chair): "Which chair do you mean: chair 1, chair 2 or the baby chair?", in map order."""
+    order = {name: k for k, name in enumerate(smap.place_names)}
+    names = sorted(dict.fromkeys(objects), key=lambda o: (order.get(o, len(order)), o))
+    return f"Which {said} do you mean: {one_of(smap, names)}?"
+
+
+def one_of(smap: SemanticMap, names: list[str]) -> str:
+    """Places as alternatives: "chair 1, chair 2 or the baby chair" (a numbered name takes
+    no article)."""
+    spoken = [_the(smap.spoken_name(n)) for n in names]
+    if len(spoken) <= 2:
+        return " or ".join(spoken)
+    return ", ".join(spoken[:-1]) + " or " + spoken[-1]
+
+
+def _the(spoken: str) -> str:
+    return spoken if spoken.split()[-1].isdigit() else f"the {spoken}"
 
 
 def which_destination(smap: SemanticMap, a: str, b: str) -> str:
@@ -137,11 +152,35 @@ def elsewhere(reason: object) -> str:
 # -- contradictions and limits ---------------------------------------------------------
 
 
-def go_and_avoid(smap: SemanticMap, name: str) -> str:
+def _spoken(smap: SemanticMap | None, name: str) -> str:
+    """A place's name as said; a plan checked without its map says its names plainly."""
+    return smap.spoken_name(name) if smap is not None else name.replace("_", " ")
+
+
+def go_and_avoid(smap: SemanticMap | None, name: str) -> str:
     """One place is both a destination and a place to keep away from."""
     return (
-        f"You asked me both to go to the {smap.spoken_name(name)} and to keep away "
+        f"You asked me both to go to the {_spoken(smap, name)} and to keep away "
         "from it. Which one should I do?"
+    )
+
+
+def goal_in_hazard(smap: SemanticMap | None, place: str, hazard: str, what: str) -> str:
+    """The goal or a via point (``place``) lies on a potential obstacle or inside a safety
+    zone (``hazard``) the plan keeps away from; ``what`` is "goal" or "via point"."""
+    at, away = _spoken(smap, place), _spoken(smap, hazard)
+    return (
+        f"The {what} at the {at} is on or too close to the {away}, which you asked me to "
+        f"keep away from. Should I go to the {at}, or keep away from the {away}?"
+    )
+
+
+def unreachable(smap: SemanticMap, place: str, xy: tuple[float, float]) -> str:
+    """The point planned for ``place`` is inside an obstacle or cut off from the free space."""
+    return (
+        f"I can't get to the point ({xy[0]:g}, {xy[1]:g}) planned for the "
+        f"{smap.spoken_name(place)}: it is blocked or cut off. Where else should I go? "
+        f"Places on the map: {places(smap)}."
     )
 
 
@@ -209,3 +248,19 @@ def two_margins(smap: SemanticMap, name: str, a: float, b: float) -> str:
 def too_many(limit: int) -> str:
     """More via points or constraints than a plan may hold."""
     return f"That is more than {limit} places or constraints; please split it up."
+
+
+def unknown_pickup(smap: SemanticMap, phrase: str) -> str:
+    """The place to fetch the person from is not on the map."""
+    return (
+        f"I can't find the {phrase} on the map. Where should I pick the person up: {places(smap)}?"
+    )
+
+
+def who_at(smap: SemanticMap, place: str, verb: str) -> str:
+    """A pick-up place was said but not who is there (the map's people have no positions)."""
+    known = people_list(smap)
+    where = smap.spoken_name(place)
+    return f"Who is at the {where}, whom should I {verb}? Give a VIP number" + (
+        f" or a name: {known}." if known else "."
+    )

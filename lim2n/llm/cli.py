@@ -1,4 +1,5 @@
 """``lim2n parse`` and ``lim2n listen``: instructions (text or a WAV) to plan JSON lines."""
+# ``parse --explain TEXT`` also prints which words gave which role (rules backend).
 
 from __future__ import annotations
 
@@ -16,11 +17,17 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "parse", help="turn an instruction into a plan (JSON): task, goal, via, constraints"
     )
     parse.add_argument("--map", default="apartment", help=MAP_HELP)
-    parse.add_argument(
+    what = parse.add_mutually_exclusive_group(required=True)
+    what.add_argument(
         "--json",
-        required=True,
         metavar="TEXT",
-        help="the instruction; - reads one per line from stdin and prints one JSON per line",
+        help="the instruction; - reads one per line from stdin and prints one JSON per line "
+        '(a line that fails prints {"error": ...} and the rest go on; exit 1 if any failed)',
+    )
+    what.add_argument(
+        "--explain",
+        metavar="TEXT",
+        help="print the plan and a table of which words gave which role (rules backend)",
     )
     _backend_options(parse)
     parse.set_defaults(func=parse_command)
@@ -72,12 +79,6 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
     return opts
 
 
-def _errors() -> tuple[type[BaseException], ...]:
-    from lim2n.config import ConfigError
-
-    return (ValueError, OSError, RuntimeError, ImportError, ConfigError, KeyError)
-
-
 def parse_command(args: argparse.Namespace) -> int:
     """``lim2n parse``: print the plan of one instruction, or of each stdin line."""
     return _guarded(_parse, args)
@@ -103,23 +104,52 @@ def _parse(args: argparse.Namespace) -> int:
     from lim2n.llm.semantic_map import SemanticMap
 
     opts = _options(args)
+    if args.explain is not None and args.backend != "rules":
+        raise ValueError("--explain needs --backend rules (an LLM gives no word-level reasons)")
     smap = SemanticMap.load(args.map)
+    if args.explain is not None:
+        return _explain(args.explain, smap)
     if args.json != "-":
         print(json.dumps(parse_instruction(args.json, smap, args.backend, **opts)))
         return 0
     code = 0
-    for n, line in enumerate(sys.stdin, start=1):
+    for n, line in enumerate(_lines(), start=1):
         if not line.strip():
             continue
         try:
+            if isinstance(line, bytes):
+                line = line.decode("utf-8")  # a line that is not UTF-8 fails alone
             plan = parse_instruction(line.strip(), smap, args.backend, **opts)
-        except _errors() as exc:
-            # One bad line must not lose the others: report it, keep going, exit non-zero.
-            print(f"lim2n parse: error: line {n}: {_message(exc)}", file=sys.stderr)
-            code = 2
+        except Exception as exc:  # one bad line, whatever its error, must not lose the rest
+            print(json.dumps({"error": f"line {n}: {_message(exc)}"}), flush=True)
+            code = 1
             continue
         print(json.dumps(plan), flush=True)
     return code
+
+
+def _lines() -> Any:
+    """Lines of stdin, as bytes where it has them (so one undecodable line fails alone)."""
+    return getattr(sys.stdin, "buffer", sys.stdin)
+
+
+def _explain(text: str, smap: Any) -> int:
+    """Print the plan, then one row per role: role, the words that gave it, the map name."""
+    from lim2n.llm import parse_instruction
+    from lim2n.llm.rules import RulesBackend
+
+    plan = parse_instruction(text, smap, "rules")
+    print(json.dumps(plan))
+    rows = [("role", "words", "map name")]
+    for ev in RulesBackend(smap).explain(text):
+        name = ev.name or "-"
+        if ev.margin is not None:
+            name += f" ({ev.margin:g} m)"
+        rows.append((ev.role, ev.words or "-", name))
+    widths = [max(len(r[k]) for r in rows) for k in range(2)]
+    for r in rows:
+        print(f"{r[0]:<{widths[0]}}  {r[1]:<{widths[1]}}  {r[2]}".rstrip())
+    return 0
 
 
 def _listen(args: argparse.Namespace) -> int:

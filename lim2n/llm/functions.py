@@ -80,6 +80,7 @@ class FunctionLibrary:
     _world: World | None = field(default=None, repr=False)
     _free: tuple[np.ndarray, tuple[float, float]] | None = field(default=None, repr=False)
     _points: dict[str, tuple[float, float]] = field(default_factory=dict, repr=False)
+    _reach: np.ndarray | None = field(default=None, repr=False)
 
     # -- geometry of places --------------------------------------------------------------
     def footprint(self, name: str) -> Polygon:
@@ -175,6 +176,21 @@ class FunctionLibrary:
             self._points[region.name] = self._region_point(region, ())
         return self._points[region.name]
 
+    def reachable(self, xy: Sequence[float]) -> bool:
+        """Whether the robot can stand at ``xy`` and get there from the map's main free area
+        (:meth:`_reachable`); False off the map, inside an obstacle or in a walled-off
+        pocket, and for a point that is no pair of finite numbers."""
+        if len(xy) != 2 or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in xy
+        ):
+            return False
+        world = self.world()
+        if self._reach is None:
+            self._reach = self._reachable()
+        col, row = np.floor(world.to_pixel(np.array([float(xy[0]), float(xy[1])]))).astype(int)
+        rows, cols = self._reach.shape
+        return bool(0 <= row < rows and 0 <= col < cols and self._reach[row, col])
+
     # -- internals ---------------------------------------------------------------------
     def _place(self, name: str) -> MapObject | Region:
         try:
@@ -225,7 +241,9 @@ class FunctionLibrary:
         if self._free is None:
             world = self.world()
             need = self.robot_radius + self.clearance + world.config.resolution
-            region = self._reachable() & (world.clearance >= need)
+            if self._reach is None:
+                self._reach = self._reachable()
+            region = self._reach & (world.clearance >= need)
             rows, cols = np.nonzero(region)
             if rows.size == 0:  # nowhere to stop: every point is refused, the centre is moot
                 rows, cols = np.array([world.shape[0] / 2]), np.array([world.shape[1] / 2])

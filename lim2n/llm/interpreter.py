@@ -12,14 +12,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import shapely
 
 from lim2n.errors import InputError
 from lim2n.llm import clarify
+from lim2n.llm.checks import check_plan
 from lim2n.llm.functions import FunctionError, FunctionLibrary
-from lim2n.llm.semantic_map import SemanticMap
+from lim2n.llm.semantic_map import SemanticMap, words
+
+if TYPE_CHECKING:
+    from lim2n.envs.constraints import Constraint
 
 Task = Literal["goto", "follow", "guide"]
 Kind = Literal["potential_obstacle", "safety_zone"]
@@ -60,6 +64,9 @@ class PlanSpec:
     via: list[str] = field(default_factory=list)
     constraints: list[ConstraintSpec] = field(default_factory=list)
     clarify: str | None = None
+    pickup: str | None = None
+    """Where to fetch the VIP ("take Alex to the fridge from the sofa"): never a via point
+    or the goal; the route ignores it."""
 
 
 def empty_plan(
@@ -89,7 +96,7 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
 
     for name in [spec.goal, *spec.via, *(c.object for c in spec.constraints)]:
         if name is not None and _find(smap, name) is None:
-            return ask(clarify.not_on_map(smap, name))
+            return ask(_unplaced(smap, name))
     if len(spec.via) > MAX_ITEMS or len(spec.constraints) > MAX_ITEMS:
         return ask(clarify.too_many(MAX_ITEMS))
     if spec.vip is not None and not (0 <= spec.vip <= MAX_VIP):
@@ -124,6 +131,7 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
         via_names = _dedupe(via, goal) if spec.task != "follow" else []
         vias = {v: lib.via_point(v) for v in via_names if not smap.is_region(v)}
         constraints = []
+        told: list[Constraint] = []
         zones: list[shapely.Geometry] = []
         for name, c in avoided.items():
             margin = c.margin
@@ -138,11 +146,13 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
             if kind == "potential_obstacle":
                 po = lib.potential_obstacle(name, margin or 0.0)
                 constraints.append(po.to_dict())
+                told.append(po)
                 zones.append(po.region)
             else:
                 r = DEFAULT_SAFETY_MARGIN if margin is None else margin
                 zone = lib.safety_zone(name, r)
                 constraints.append(zone.to_dict())
+                told.append(zone)
                 zones.append(zone.region)
         if goal is not None and spec.task != "follow" and smap.is_region(goal):
             plan["goal"] = {"name": goal, "xy": list(lib.region_point(goal, zones))}
@@ -151,6 +161,8 @@ def interpret(spec: PlanSpec, lib: FunctionLibrary) -> dict[str, Any]:
                 vias[v] = lib.via_point(v, keep_out=zones)
         plan["via"] = [vias[v].to_dict() for v in via_names]
         question = _inside_avoided_region(smap, lib, avoided, plan)
+        # Whatever the backend said, no stop may be a hazard of the plan or be cut off.
+        question = question or check_plan(plan, told, lib)
         if question:
             return ask(question)
     except FunctionError as exc:
@@ -172,10 +184,24 @@ def _margin_ok(margin: float) -> bool:
 
 
 def _find(smap: SemanticMap, name: str) -> str | None:
+    """The canonical place a plan's name means: a name or alias, else the one place the
+    phrase names (a head noun, a mild misspelling); None when it names none or several."""
     try:
         return smap.place(name).name
     except KeyError:
-        return None
+        pass
+    match = smap.resolve(name) if isinstance(name, str) else None
+    return match.objects[0] if match is not None and len(match.objects) == 1 else None
+
+
+def _unplaced(smap: SemanticMap, name: str) -> str:
+    """The question for a name that is not one place of the map: which one, naming the
+    candidates ("the chair" with three chairs), or which place at all."""
+    match = smap.resolve(name) if isinstance(name, str) else None
+    if match is not None and len(match.objects) > 1:
+        said = " ".join(w for w in words(name) if w not in ("the", "a", "an")) or name
+        return clarify.which_object(smap, said, match.objects)
+    return clarify.not_on_map(smap, name)
 
 
 def _inside_avoided_region(

@@ -6,10 +6,17 @@ follow the per-map JSON schema (:mod:`lim2n.llm.schema`), sent in the dialect th
 understands (``schema_dialect``):
 
 * ``openai`` — ``response_format: {type: json_schema, json_schema: {...}}`` (OpenAI, vLLM);
+  a server that refuses that form and names ``json_object`` (llama-cpp-python: HTTP 500
+  "Input should be 'text' or 'json_object'") is asked again, once, in the llama.cpp form,
+  and that form is kept for the backend's later requests;
 * ``llama.cpp`` — ``response_format: {type: json_object, schema: ...}`` (llama.cpp's server
-  and llama-cpp-python answer the OpenAI form with HTTP 500);
+  and llama-cpp-python, which turn the schema into a grammar; margins go as an enum of
+  0.05 m steps, as the grammar ignores a number's bounds);
 * ``ollama`` — the schema in ``format``;
-* ``none`` — no server-side constraint, only our validation.
+* ``none`` — no server-side constraint: the schema and an example answer are in the prompt,
+  and only our validation holds the answer to them.
+
+An answer wrapped in prose or a Markdown code fence is read from its first JSON object.
 
 Whatever comes back is parsed and validated here; an invalid answer gets one repair round
 with the validation error, then a clear :class:`LLMError` (or a clarification when the
@@ -61,7 +68,8 @@ class OpenAIConfig:
     max_tokens: int = 600
     """Upper bound on the answer's length (a plan is ~200 tokens)."""
     cache_dir: str | None = None
-    """Folder for replayable answers keyed by (prompt, schema, model); None: no cache."""
+    """Folder for replayable answers keyed by (prompt, schema and its version, model,
+    dialect, base URL); only answers that passed validation are kept. None: no cache."""
     strict: bool = True
     """OpenAI dialect: ask for strict schema adherence."""
     extra: dict[str, Any] = field(default_factory=dict)
@@ -126,6 +134,17 @@ MAX_ANSWER_BYTES = 1024 * 1024
 """Largest cached answer read back (an answer is capped by ``max_tokens`` anyway)."""
 
 
+EXAMPLE = {
+    "task": "goto",
+    "vip": None,
+    "goal": "NAME",
+    "via": [],
+    "constraints": [{"kind": "safety_zone", "object": "NAME", "margin": 0.3}],
+    "clarify": None,
+}
+"""The shape of an answer, shown in the prompt when the server does not enforce the schema."""
+
+
 def brief(value: object) -> str:
     """A short repr of a bad option for a message."""
     return _short(repr(value), 80)
@@ -188,6 +207,9 @@ class OpenAIBackend:
         self._openai = openai
         self._schema_mod = schema
         self.schema = schema.plan_json_schema(smap)
+        self.dialect: Dialect = self.config.schema_dialect or "openai"
+        """The dialect in use: the configured one, or llama.cpp after an ``openai``-dialect
+        request was refused in favour of ``json_object``."""
         self.client = openai.OpenAI(
             base_url=self.config.base_url,
             api_key=self.config.api_key,
@@ -198,10 +220,19 @@ class OpenAIBackend:
     def system_prompt(self) -> str:
         """The system message: role, the semantic map, the function library, the rules."""
         rules = RULES + (REGION_RULES if self.smap.region_names else "")
-        return (
+        prompt = (
             "You turn a user's instruction for a home robot into a navigation plan.\n\n"
             f"Semantic map (metres):\n{self.smap.to_text()}\n\n{FUNCTIONS}\n{rules}"
         )
+        if self.config.schema_dialect == "none":
+            # Nothing on the server holds the model to the schema: it has to see it.
+            prompt += (
+                "\nThe JSON schema of the answer:\n"
+                f"{json.dumps(self.schema, separators=(',', ':'))}\n"
+                "An answer has this shape (NAME: a name from the map; every key present):\n"
+                f"{json.dumps(EXAMPLE)}\n"
+            )
+        return prompt
 
     def parse(self, text: str) -> PlanSpec:
         """The plan in names for ``text``; raises LLMError when no valid plan comes back."""
@@ -209,9 +240,16 @@ class OpenAIBackend:
             {"role": "system", "content": self.system_prompt()},
             {"role": "user", "content": text},
         ]
-        answer = self._ask(messages)
-        spec, error, unknown = self._check(answer)
+        cache = self._cache_path(messages)
+        if cache is not None and cache.is_file():
+            spec, _, _ = self._check(read_text(cache, "cached LLM answer", MAX_ANSWER_BYTES))
+            if spec is not None:
+                return spec
+            # An answer that no longer validates (an older schema) is asked for afresh.
+        answer, cut = self._ask(messages)
+        spec, error, unknown = self._check(answer, cut)
         if spec is not None:
+            self._store(cache, answer)
             return spec
         # One repair round: show the model its answer and what was wrong with it.
         messages += [
@@ -222,9 +260,11 @@ class OpenAIBackend:
                 "object only, following the schema.",
             },
         ]
-        answer = self._ask(messages)
-        spec, error2, unknown2 = self._check(answer)
+        answer, cut = self._ask(messages)
+        spec, error2, unknown2 = self._check(answer, cut)
         if spec is not None:
+            # Replayed for the instruction itself, so a replay needs no repair round.
+            self._store(cache, answer)
             return spec
         if unknown2 or unknown:
             name = (unknown2 or unknown)[0]
@@ -236,13 +276,21 @@ class OpenAIBackend:
         )
 
     # -- internals ---------------------------------------------------------------------
-    def _check(self, answer: str) -> tuple[PlanSpec | None, str, list[str]]:
-        """(spec, error, unknown object names) for one raw answer."""
+    def _check(self, answer: str, cut: bool = False) -> tuple[PlanSpec | None, str, list[str]]:
+        """(spec, error, unknown object names) for one raw answer; ``cut``: the server
+        stopped it at max_tokens."""
         try:
-            # The guarded parser: a deeply nested answer is refused, not a RecursionError.
-            data = parse_json(answer, "answer")
+            data = _decode(answer)
         except ConfigError as exc:
-            return None, str(exc).removeprefix("answer: "), []
+            error = str(exc).removeprefix("answer: ")
+            if cut:
+                where = self.config.base_url or "api.openai.com"
+                error += (
+                    f" (the LLM server at {where} cut the answer off at max_tokens="
+                    f"{self.config.max_tokens}, finish_reason 'length'; raise max_tokens or "
+                    "use a schema_dialect the server enforces)"
+                )
+            return None, error, []
         if not isinstance(data, dict):
             return None, f"expected a JSON object, got {type(data).__name__}", []
         try:
@@ -274,78 +322,168 @@ class OpenAIBackend:
             "max_tokens": cfg.max_tokens,
         }
         extra: dict[str, Any] = dict(cfg.extra)
-        if cfg.schema_dialect == "openai":
+        if self.dialect == "openai":
             req["response_format"] = {
                 "type": "json_schema",
                 "json_schema": {"name": "lim2n_plan", "schema": self.schema, "strict": cfg.strict},
             }
-        elif cfg.schema_dialect == "llama.cpp":
+        elif self.dialect == "llama.cpp":
             # Not the SDK's typed form, so it goes in the body as is.
-            extra["response_format"] = {"type": "json_object", "schema": self.schema}
-        elif cfg.schema_dialect == "ollama":
+            extra["response_format"] = {
+                "type": "json_object",
+                "schema": self._schema_mod.grammar_schema(self.schema),
+            }
+        elif self.dialect == "ollama":
             extra["format"] = self.schema
         if extra:
             req["extra_body"] = extra
         return req
 
-    def _ask(self, messages: list[dict[str, str]]) -> str:
-        req = self._request(messages)
-        cache = self._cache_path(req)
-        if cache is not None and cache.is_file():
-            return read_text(cache, "cached LLM answer", MAX_ANSWER_BYTES)
+    def _ask(self, messages: list[dict[str, str]]) -> tuple[str, bool]:
+        """The server's answer text, and whether it was cut off at max_tokens."""
         openai = self._openai
-        where = self.config.base_url or "api.openai.com"
         try:
-            resp = self.client.chat.completions.create(**req)
+            resp = self._create(messages)
+        except openai.APIStatusError as exc:
+            if not (self.dialect == "openai" and _wants_json_object(exc)):
+                raise self._status_error(exc) from exc
+            # llama-cpp-python: "Input should be 'text' or 'json_object'". The same schema,
+            # in the form that server takes, once; later requests use it from the start.
+            self.dialect = "llama.cpp"
+            try:
+                resp = self._create(messages)
+            except openai.APIStatusError as exc2:
+                raise self._status_error(exc2) from exc2
+        return _content(resp, self._where())
+
+    def _where(self) -> str:
+        return self.config.base_url or "api.openai.com"
+
+    def _create(self, messages: list[dict[str, str]]) -> Any:
+        """One chat completion request; every failure but an HTTP status is an LLMError."""
+        openai = self._openai
+        where = self._where()
+        try:
+            return self.client.chat.completions.create(**self._request(messages))
+        except openai.APIStatusError:
+            raise
         except openai.APITimeoutError as exc:
             raise LLMError(
                 f"the LLM server at {where} did not answer within {self.config.timeout:g} s; "
                 "check that it is running and not overloaded, or raise timeout"
             ) from exc
         except openai.APIConnectionError as exc:
+            if _cut_short(exc):
+                raise LLMError(
+                    f"the LLM server at {where} closed the connection without a complete "
+                    f"answer ({_short(str(exc.__cause__), 120)}); it may have crashed or "
+                    "cut its reply short: check the server's log"
+                ) from exc
             raise LLMError(
                 f"cannot reach the LLM server at {where}: {_short(str(exc))}; check base_url "
                 "(LIM2N_LLM_BASE_URL) and that the server is running"
             ) from exc
-        except openai.APIStatusError as exc:
-            hint = ""
-            if exc.status_code == 500 and self.config.schema_dialect == "openai":
-                hint = " (llama.cpp servers want schema_dialect='llama.cpp')"
-            elif exc.status_code in (401, 403):
-                hint = " (check api_key, LIM2N_LLM_API_KEY)"
-            elif exc.status_code == 404:
-                hint = " (check the model name and that base_url ends in /v1)"
-            raise LLMError(
-                f"the LLM server at {where} answered HTTP {exc.status_code}{hint}: "
-                f"{_short(str(exc))}"
-            ) from exc
-        except (openai.APIError, ValueError) as exc:
-            # A body that is not JSON (the SDK's json.loads), or another API failure.
+        except (openai.APIError, ValueError, TypeError, AttributeError) as exc:
+            # A body that is not JSON (the SDK's json.loads), one the SDK could not make a
+            # completion of, or another API failure.
             raise LLMError(
                 f"the LLM server at {where} gave an answer that is not an OpenAI chat "
                 f"completion ({_short(str(exc))}); check that base_url points at an "
                 "OpenAI-compatible /v1 API"
             ) from exc
-        content = _content(resp, where)
-        if cache is not None:
-            cache.parent.mkdir(parents=True, exist_ok=True)
-            cache.write_text(content, encoding="utf-8")
-        return content
 
-    def _cache_path(self, req: dict[str, Any]) -> Path | None:
+    def _status_error(self, exc: Any) -> LLMError:
+        hint = ""
+        if exc.status_code == 500 and self.dialect == "openai":
+            hint = " (llama.cpp servers want schema_dialect='llama.cpp')"
+        elif exc.status_code in (401, 403):
+            hint = " (check api_key, LIM2N_LLM_API_KEY)"
+        elif exc.status_code == 404:
+            hint = " (check the model name and that base_url ends in /v1)"
+        return LLMError(
+            f"the LLM server at {self._where()} answered HTTP {exc.status_code}{hint}: "
+            f"{_short(str(exc))}"
+        )
+
+    def _cache_path(self, messages: list[dict[str, str]]) -> Path | None:
+        """Where the answer to ``messages`` is kept: one file per everything that shapes
+        it, so an answer never replays for another server, model, dialect or schema."""
         if not self.config.cache_dir:
             return None
         key = json.dumps(
-            {"messages": req["messages"], "schema": self.schema, "model": self.config.model},
+            {
+                "messages": messages,
+                "schema": self.schema,
+                "schema_version": self._schema_mod.SCHEMA_VERSION,
+                "model": self.config.model,
+                "dialect": self.config.schema_dialect,
+                "base_url": self._where(),
+                "max_tokens": self.config.max_tokens,
+            },
             sort_keys=True,
         )
         digest = hashlib.sha256(key.encode("utf-8")).hexdigest()
         return Path(self.config.cache_dir) / f"{digest}.json"
 
+    def _store(self, cache: Path | None, answer: str) -> None:
+        """Keep a validated answer for replay (a failure to write loses only the replay)."""
+        if cache is None:
+            return
+        try:
+            cache.parent.mkdir(parents=True, exist_ok=True)
+            cache.write_text(answer, encoding="utf-8")
+        except OSError as exc:
+            raise LLMError(
+                f"cannot write the LLM answer cache {cache}: {exc.strerror or exc}; check "
+                "cache_dir (LIM2N_LLM_CACHE)"
+            ) from exc
 
-def _content(resp: Any, where: str) -> str:
-    """The text of the first choice of a chat completion, or an LLMError saying what the
-    server sent instead (the SDK hands on whatever JSON, or text, it got)."""
+
+def _wants_json_object(exc: Any) -> bool:
+    """Whether an HTTP error refuses the ``json_schema`` response format for ``json_object``
+    (llama-cpp-python's pydantic check of ``response_format.type``)."""
+    text = str(exc)
+    return exc.status_code in (400, 422, 500) and "json_object" in text
+
+
+def _cut_short(exc: Exception) -> bool:
+    """Whether a connection error is a reply that stopped part way (the server died, or
+    sent less than its Content-Length), not a server that was never reached."""
+    # By class name: SDK versions differ in the HTTP library (httpx, or a vendored copy).
+    seen: BaseException | None = exc
+    for _ in range(8):
+        seen = seen.__cause__ or seen.__context__ if seen is not None else None
+        if seen is None:
+            return False
+        if type(seen).__name__ in ("RemoteProtocolError", "ReadError"):
+            return True
+    return False
+
+
+def _decode(answer: str) -> Any:
+    """The JSON in an answer: the whole text, else the first ``{...}`` in it (models wrap
+    JSON in prose or a Markdown fence when nothing enforces the format).
+
+    The guarded parser throughout: a deeply nested answer is refused, not a RecursionError.
+    """
+    try:
+        return parse_json(answer, "answer")
+    except ConfigError as exc:
+        error = exc
+    first = answer.find("{")
+    if first < 0:
+        raise error
+    try:
+        _, end = json.JSONDecoder().raw_decode(answer, first)
+    except (ValueError, RecursionError):
+        raise error from None
+    return parse_json(answer[first:end], "answer")
+
+
+def _content(resp: Any, where: str) -> tuple[str, bool]:
+    """The text of the first choice of a chat completion and whether the server cut it off
+    at max_tokens, or an LLMError saying what the server sent instead (the SDK hands on
+    whatever JSON, or text, it got)."""
     choices = getattr(resp, "choices", None)
     if not isinstance(choices, list):
         raise LLMError(
@@ -367,7 +505,7 @@ def _content(resp: Any, where: str) -> str:
             f"the LLM server at {where} sent a message whose content is "
             f"{type(content).__name__}, not text; check the server's chat template"
         )
-    return content
+    return content, getattr(choices[0], "finish_reason", None) == "length"
 
 
 def _short(text: str, limit: int = 200) -> str:

@@ -11,8 +11,14 @@ No model, no network, deterministic. It reads language rather than matching sent
 4. *Roles*: each mention takes the role of the nearest cue before it in its clause:
    destination ("go to", "head for", "take me to"), via ("passing by", "by way of",
    "stop at ... first"), avoid ("keep clear of", "stay off", "not too close to"), with
-   negation turning a movement cue into avoidance ("don't step on", "never go near").
+   negation turning a movement cue into avoidance ("don't step on", "never go near");
+   the pick-up place of the person ("from", "out of", "meet Taylor at", "who is at"),
+   never a stop of the route; "then" after a via point is the next via point of that leg;
+   "there is a spill" (or a new sentence naming a thing without a cue) is a thing to keep
+   off unless a later "it" gives it another role ("..., avoid it").
 5. *Task*: follow / guide / goto from the verbs and whether a person is named.
+
+:meth:`RulesBackend.explain` lists which words gave which role (``lim2n parse --explain``).
 
 Anything it cannot pin down — a name not on the map, a reference matching several
 objects, alternatives ("the sofa or the armchair"), a missing person or destination —
@@ -33,6 +39,7 @@ from lim2n.llm.interpreter import MAX_MARGIN, ConstraintSpec, PlanSpec, Task
 from lim2n.llm.semantic_map import Match, SemanticMap, singular
 from lim2n.llm.words import (
     BARE_DIST_RE,
+    BARE_FROM_RE,
     CLAUSE_BREAKS,
     CONTRACTIONS_RE,
     CUE_MAX,
@@ -47,16 +54,21 @@ from lim2n.llm.words import (
     MODIFIER_PAIRS,
     MODIFIERS,
     NOT_A_BAN,
+    NOT_A_PERSON,
     NUMWORD_RE,
     ONES,
     PERSON_NOUNS,
     PERSON_VERBS,
+    PICKUP_FILLERS,
+    PICKUP_PREPS,
     PRONOUNS,
     ROLE_CUES,
     SELF,
     SEPARATOR_RE,
     STOP,
+    SUBJECT_PRONOUNS,
     TENS,
+    THING_PRONOUNS,
     TOKEN_RE,
     UNITS,
     VIP_RE,
@@ -124,6 +136,7 @@ def normalise(text: str) -> str:
     s = DIST_RE.sub(lambda m: _dist_token(m.group(1), m.group(2), m.group(3)), s)
     # "keep 0.5 away from": a bare number before "away from" is in metres.
     s = BARE_DIST_RE.sub(lambda m: _dist_token(m.group(1), m.group(2), "m"), s)
+    s = BARE_FROM_RE.sub(lambda m: _dist_token(m.group(1), m.group(2), "m"), s)
     return s
 
 
@@ -167,6 +180,23 @@ class Mention:
     alternative: bool  # joined to the previous mention by "or"
     seq: float = 0.0
     """Position in the route (textual order, with "X via Y" putting Y before X)."""
+    cue: str = ""
+    """The words that gave the role (for :meth:`RulesBackend.explain`)."""
+
+
+@dataclass(frozen=True)
+class RoleEvidence:
+    """One line of an explanation: which words gave which role, and the map name."""
+
+    role: str
+    """goal, via, pickup, avoid, start, person or task."""
+    words: str
+    name: str | None
+    margin: float | None = None
+
+
+_NOT_INHERITED: frozenset[Role] = frozenset({"pickup", "origin", "topic", "negdest"})
+"""Roles a clause without a cue of its own does not continue ("..., and the sofa")."""
 
 
 @dataclass
@@ -189,6 +219,13 @@ class _State:
     said: list[float] = field(default_factory=list)
     """Every distance the instruction gives, in m: each must end up a margin or be asked
     about."""
+    prev_cue: str = ""
+    last_thing: Mention | None = None
+    """The last object mentioned: what "it" refers to."""
+    person_words: list[tuple[str, str]] = field(default_factory=list)
+    """(words, person) for the explanation."""
+    task_words: list[str] = field(default_factory=list)
+    goal_mention: Mention | None = None
 
 
 @dataclass
@@ -214,6 +251,17 @@ class _Scan:
     """A mention took its role from the previous clause ("..., and the sofa")."""
     mine: list[Mention] = field(default_factory=list)
     goal_here: Mention | None = None
+    cue_text: str = ""
+    """The words of the cue that set ``role``."""
+    after_person: bool = False
+    """The last reference was a person: "at", "by", ... say where they are."""
+    person_end: int = 0
+    """Where the words of a person phrase ("the old man") end."""
+    exist: bool = False
+    """ "there is ...": the first mention is a thing there, the others say where it is."""
+    new_sentence: bool = False
+    """The clause opens a sentence after the first: a mention with no cue before it is a
+    thing talked about ("Someone left a rug on the floor"), not the next destination."""
 
 
 class RulesBackend:
@@ -226,9 +274,33 @@ class RulesBackend:
     # -- public ------------------------------------------------------------------------
     def parse(self, text: str) -> PlanSpec:
         """The plan in names for ``text`` (``clarify`` set when it needs an answer)."""
+        return self._read(text)[0]
+
+    def explain(self, text: str) -> list[RoleEvidence]:
+        """Which words of ``text`` gave which role, in the order said: the task, the
+        person, the pick-up place, the goal, the via points and what to keep away from."""
+        spec, st = self._read(text)
+        out = [RoleEvidence("task", " ".join(st.task_words), spec.task)]
+        for words, who in st.person_words:
+            out.append(RoleEvidence("person", words, who))
+        for m in st.mentions:
+            role = {"soft_via": "via", "goal": "via", "origin": "start"}.get(m.role, m.role)
+            if m is st.goal_mention:
+                role = "goal"
+            name = m.match.objects[0] if len(m.match.objects) == 1 else None
+            words = f"{m.cue} {m.text}".strip() + (")" if m.cue.endswith("(=") else "")
+            margin = m.margin if m.role == "avoid" else None
+            out.append(RoleEvidence(role, words, name, margin))
+        return out
+
+    def _read(self, text: str) -> tuple[PlanSpec, _State]:
         toks = self._tokens(normalise(text))
         clauses = self._clauses(toks)
-        return self._plan(clauses)
+        st = _State()
+        for n, sentence in enumerate(clauses):
+            for k, clause in enumerate(sentence):
+                self._clause(clause, st, new_sentence=n > 0 and k == 0)
+        return self._assemble(st), st
 
     # -- tokens ------------------------------------------------------------------------
     def _tokens(self, s: str) -> list[Tok]:
@@ -256,7 +328,8 @@ class RulesBackend:
             found = False
             for size in range(min(smap.max_phrase, n - i), 0, -1):
                 span = raw[i : i + size]
-                if any(t.kind != "word" for t in span):
+                # A number may be part of a name ("chair 1"), never its start.
+                if any(t.kind not in ("word", "num") for t in span[1:]):
                     continue
                 key = tuple(t.text for t in span)
                 name = tuple(t.raw for t in span)
@@ -339,17 +412,11 @@ class RulesBackend:
         return bool(toks) and kind in _cue_at(toks, 0)[0]
 
     # -- roles: one clause, token by token ---------------------------------------------
-    def _plan(self, sentences: list[list[Clause]]) -> PlanSpec:
-        st = _State()
-        for sentence in sentences:
-            for clause in sentence:
-                self._clause(clause, st)
-        return self._assemble(st)
-
-    def _clause(self, clause: Clause, st: _State) -> None:
+    def _clause(self, clause: Clause, st: _State, new_sentence: bool = False) -> None:
         """Give each mention of one clause its role, margin and order marks."""
         toks = clause.toks
         scan = _Scan(clause, first_dist=next((t.value for t in toks if t.kind == "dist"), None))
+        scan.new_sentence = new_sentence
         st.said += [t.value for t in toks if t.kind == "dist"]
         i = 0
         while i < len(toks):
@@ -372,8 +439,11 @@ class RulesBackend:
     def _person(self, t: Tok, scan: _Scan, st: _State) -> int:
         """A person on the map, by VIP id or name: the one the last verb was waiting for."""
         st.persons.append((t.text, _vip_id(t.value)))
+        said = t.raw or t.text if t.kind == "person" else f"vip {_vip_id(t.value)}"
+        st.person_words.append((said, f"VIP {_vip_id(t.value)}"))
         st.takes_person = st.takes_person or scan.after_verb == "take"
         scan.after_verb = None
+        scan.after_person = True
         return 1
 
     def _distance(self, toks: list[Tok], i: int, scan: _Scan) -> int:
@@ -384,6 +454,8 @@ class RulesBackend:
         if nxt and (nxt[0] in DIST_LINKS or nxt[:2] == ["away", "from"]):
             scan.role = "avoid"
             scan.has_cue = True
+            link = "away from" if nxt[:2] == ["away", "from"] else nxt[0]
+            scan.cue_text = f"{toks[i].value:g} m {link}"
         return 1
 
     def _object(self, toks: list[Tok], i: int, scan: _Scan, st: _State) -> int:
@@ -391,8 +463,11 @@ class RulesBackend:
         t = toks[i]
         assert t.match is not None
         scan.after_verb = None
+        scan.after_person = False
         if _is_modifier(toks, i):
             return 1  # "the fridge in the kitchen": where the fridge is, not a goal
+        if scan.exist and scan.role != "avoid" and _locative(toks, i, scan):
+            return 1  # "there is a spill on the floor by the sofa": where the spill is
         role, margin = self._mention_role(scan, st)
         m = Mention(
             t.match,
@@ -401,7 +476,9 @@ class RulesBackend:
             margin,
             "first" in scan.clause.markers,
             scan.alt and role == scan.role,
+            cue=scan.cue_text if not scan.inherited else scan.cue_text or st.prev_cue,
         )
+        st.last_thing = m
         m.seq = st.seq = st.seq + 1.0
         if scan.inherited and scan.goal_here is None:
             scan.goal_here = st.carry_goal  # "..., via X and Y": Y is on the same leg
@@ -433,25 +510,79 @@ class RulesBackend:
         if scan.negated:
             return "negdest", margin  # ", not the sofa"
         if not scan.has_cue and st.prev_role:
+            if scan.new_sentence:
+                scan.exist = True
+                return "topic", margin
             scan.inherited = True
             return st.prev_role, (st.prev_margin if margin is None else margin)
         return "goal", margin
 
     def _word(self, toks: list[Tok], i: int, scan: _Scan, st: _State) -> int:
         """A word: a cue phrase starting here, or a word that may name a person or thing."""
-        if toks[i].text in SELF:
+        w = toks[i].text
+        if w in SELF:
+            return 1
+        if w in SUBJECT_PRONOUNS and st.persons:
+            scan.after_person = True  # "he is sitting at the desk": where the person is
             return 1
         kinds, size = _cue_at(toks, i)
+        if scan.after_person and i < scan.person_end:
+            return 1  # a word of the person phrase itself
+        if scan.after_person:
+            # "meet Taylor at the table", "Jamie, who is sitting on the couch": where the
+            # person is, so where to fetch them (a longer cue, "by way of", still wins).
+            if size == 1 and w in PICKUP_PREPS:
+                self._set_role(scan, "pickup", w)
+                scan.after_person = False
+                return 1
+            if w in PICKUP_FILLERS and "pickup" not in kinds:
+                return 1
+            scan.after_person = "pickup" in kinds
         if kinds:
-            self._cue(kinds, toks, i + size, scan, st)
+            self._cue(kinds, toks, i, i + size, scan, st)
             return size
         self._plain_word(toks, i, scan, st)
         return 1
 
+    @staticmethod
+    def _set_role(scan: _Scan, role: Role, words: str) -> None:
+        scan.role = role
+        scan.has_cue = True
+        scan.inherited = False
+        scan.cue_text = words
+
     def _cue(
-        self, kinds: list[CueKind], toks: list[Tok], end: int, scan: _Scan, st: _State
+        self,
+        kinds: list[CueKind],
+        toks: list[Tok],
+        start: int,
+        end: int,
+        scan: _Scan,
+        st: _State,
     ) -> None:
-        """A cue phrase (ending before ``end``): it sets the role of what follows."""
+        """A cue phrase (``start`` to before ``end``): it sets the role of what follows."""
+        words = " ".join(t.raw or t.text for t in toks[start:end])
+        if "exist" in kinds:
+            scan.exist = True
+            self._set_role(scan, "topic", words)
+            return
+        if "pickup" in kinds and scan.role != "avoid" and not _after_distance(toks, start):
+            # "take Alex to the fridge from the drawer": where Alex is fetched; without a
+            # person "from" is where the trip starts, and "out of" keeps out.
+            if st.persons or st.takes_person:
+                self._set_role(scan, "pickup", words)
+                return
+            if kinds == ["pickup"]:
+                self._set_role(scan, "origin", words)
+                return
+        leg = (scan.goal_here, scan.role) if scan.mine else (st.carry_goal, st.prev_role)
+        if "then" in kinds and "goal" not in kinds and leg[0] is not None:
+            last_role = leg[1]
+            if last_role in ("via", "soft_via"):
+                # "to the cupboard via the shelf and then the desk": the next stop on that leg
+                self._set_role(scan, last_role, words)
+                scan.inherited = not scan.mine
+                return
         if set(kinds) & ROLE_CUES:
             scan.has_cue = True
         if "neg" in kinds and not _cancels_negation(toks, end):
@@ -463,40 +594,83 @@ class RulesBackend:
         if "first" in kinds:
             for m in scan.mine:
                 m.first = True
+            if scan.inherited:
+                # "stop by the vase and the piano on the way": the whole list comes first
+                role = scan.mine[-1].role if scan.mine else None
+                for m in reversed(st.mentions):
+                    if m.role != role:
+                        break
+                    m.first = True
             scan.clause.markers.add("first")
         scan.after_verb = None
         for verb in PERSON_VERBS:
             if verb in kinds:
                 st.task_cues.add(verb)
+                st.task_words.append(words)
                 scan.after_verb = verb
         if "take" in kinds:
             scan.after_verb = "take"
+            st.task_words.append(words)
         new_role = _role_of(kinds)
         if new_role is not None:
             # Under a negation every movement is something to avoid ("never go near").
             scan.role = "avoid" if scan.negated and new_role != "avoid" else new_role
+            scan.inherited = False
+            scan.cue_text = words if not scan.negated else f"not {words}"
 
     def _plain_word(self, toks: list[Tok], i: int, scan: _Scan, st: _State) -> None:
         """A word that is no cue: a reference to a person or a thing the map may not have."""
         w = toks[i].text
         person_verb = scan.after_verb is not None and scan.after_verb != "take"
+        ref = st.last_thing
+        if (
+            w in THING_PRONOUNS
+            and ref is not None
+            and scan.role is not None
+            and (w == "it" or i + 1 == len(toks) or toks[i + 1].kind != "word")
+        ):
+            self._refer(ref, scan, st, w)
+            return
         if w in DETERMINERS or w in PRONOUNS:
             phrase = self._unknown_phrase(toks, i)
             if phrase and (scan.role is not None or scan.after_verb):
+                scan.person_end = i + 1 + len(phrase.split())
                 if person_verb or _is_person_phrase(phrase):
                     st.persons.append((phrase, None))
+                    scan.after_person = True
                 elif scan.after_verb == "take":
                     st.persons.append((phrase, None))
                     st.takes_person = True
+                    scan.after_person = True
                 else:
                     st.unknown.append((phrase, scan.role or "goal"))
                 scan.after_verb = None
-            elif w in PRONOUNS and person_verb:
+            elif w in PRONOUNS and (person_verb or scan.after_verb == "take"):
                 st.persons.append((w, None))
+                st.takes_person = st.takes_person or scan.after_verb == "take"
                 scan.after_verb = None
-        elif person_verb and _is_noun(w):
+                scan.after_person = True
+        elif (person_verb or scan.after_verb == "take") and _is_noun(w) and w not in NOT_A_PERSON:
             st.persons.append((w, None))  # "follow Sam": a name the map does not know
+            st.takes_person = st.takes_person or scan.after_verb == "take"
             scan.after_verb = None
+            scan.after_person = True
+
+    def _refer(self, ref: Mention, scan: _Scan, st: _State, word: str) -> None:
+        """ "it" after a cue: the last thing mentioned, in this clause's role ("there is a
+        spill, avoid it"); a thing only said to be there takes the role itself."""
+        role, margin = self._mention_role(scan, st)
+        cue = f"{scan.cue_text} {word} (=".strip()
+        if ref.role == "topic" and role not in _NOT_INHERITED:
+            ref.role, ref.margin, ref.cue = role, margin, cue
+            st.seq += 1.0
+            ref.seq = st.seq
+            return
+        m = Mention(ref.match, ref.text, role, margin, False, False, cue=cue)
+        m.seq = st.seq = st.seq + 1.0
+        if role == "goal":
+            scan.goal_here = m
+        scan.mine.append(m)
 
     def _end_clause(self, scan: _Scan, st: _State) -> None:
         """Hand the clause's mentions, and what the next clause may inherit, to ``st``."""
@@ -505,14 +679,17 @@ class RulesBackend:
                 if m.role == "avoid" and m.margin is None:
                     m.margin = WIDE_MARGIN
         st.mentions += scan.mine
-        last = scan.mine[-1] if scan.mine else None
+        route = [m for m in scan.mine if m.role not in _NOT_INHERITED]
+        last = route[-1] if route else None
         st.carry_goal = scan.goal_here if last and last.role in ("via", "soft_via") else None
-        if scan.role is not None and scan.role != "negdest":
+        if scan.role is not None and scan.role not in _NOT_INHERITED:
             st.prev_role = scan.role
             st.prev_margin = scan.first_dist
+            st.prev_cue = scan.cue_text
         elif not scan.inherited and last:
             st.prev_role = last.role
             st.prev_margin = last.margin
+            st.prev_cue = last.cue
 
     def _unknown_phrase(self, toks: list[Tok], i: int) -> str:
         """The noun phrase after a determiner at ``i`` when no map name is in it."""
@@ -522,11 +699,15 @@ class RulesBackend:
             t = toks[j]
             if t.kind != "word" or _cue_at(toks, j)[0] or t.text in DETERMINERS:
                 break
+            if t.text in PICKUP_PREPS or t.text in MODIFIERS:
+                break  # a preposition ends the noun phrase: "the person at the sofa"
             words.append(t.text)
             j += 1
         if j < len(toks) and toks[j].kind in ("obj", "person", "vip"):
             return ""  # "the big sofa": the name follows
         nouns = [w for w in words if _is_noun(w) or w in PERSON_NOUNS]
+        if not nouns and len(words) > 1 and words[-1] == "room" and not _is_modifier(toks, i + 1):
+            return " ".join(words)  # "the living room" on a map without rooms
         return " ".join(words) if nouns else ""
 
     # -- the plan ----------------------------------------------------------------------
@@ -551,6 +732,11 @@ class RulesBackend:
         smap = self.smap
         mentions, persons, unknown = st.mentions, st.persons, st.unknown
         task_cues, takes_person = st.task_cues, st.takes_person
+        for m in mentions:
+            if m.role == "topic":
+                m.role = "avoid"  # a thing said to be in the way, and nothing more said of it
+        pickups = [m for m in mentions if m.role == "pickup"]
+        pickup = pickups[0].match.objects[0] if pickups else None
         ids = sorted({p for _, p in persons if p is not None})
         unknown_people = [t for t, p in persons if p is None]
         dests = sorted(
@@ -571,22 +757,32 @@ class RulesBackend:
                 return PlanSpec(
                     task="follow",
                     vip=ids[0] if ids else None,
+                    pickup=pickup,
                     clarify=clarify.what_to_do_with(smap, who),
                 )
         else:
             task = "goto"
 
         def ask(question: str) -> PlanSpec:
-            return PlanSpec(task=task, vip=ids[0] if len(ids) == 1 else None, clarify=question)
+            vip = ids[0] if len(ids) == 1 else None
+            return PlanSpec(task=task, vip=vip, pickup=pickup, clarify=question)
 
         # Nothing is guessed: unknown names, ambiguous references and alternatives ask.
         for phrase, role in unknown:
+            if role == "origin":
+                continue  # where the trip starts is where the robot is
+            if role == "pickup":
+                return ask(clarify.unknown_pickup(smap, phrase))
             return ask(clarify.unknown_reference(smap, phrase, role))
         if task in ("follow", "guide"):
             if len(ids) > 1:
                 return ask(clarify.which_person(smap, ids))
             if not ids:
                 verb = "follow" if task == "follow" else "guide"
+                generic = all(p in PRONOUNS or _is_person_phrase(p) for p in unknown_people)
+                if pickup is not None and generic:
+                    # The map's people have no positions, so the place names nobody.
+                    return ask(clarify.who_at(smap, pickup, verb))
                 if unknown_people and unknown_people[0] not in PRONOUNS:
                     return ask(clarify.unknown_person(smap, unknown_people[0], verb))
                 return ask(clarify.who_question(smap, verb))
@@ -605,13 +801,15 @@ class RulesBackend:
             gm = goal_cands[-1]
             goal = gm.match.objects[0]
             via_ms.remove(gm)
+            st.goal_mention = gm
         elif dests and dests[-1].role == "soft_via" and not dests[-1].first:
             goal = dests[-1].match.objects[0]
-            via_ms.pop()
+            st.goal_mention = via_ms.pop()
         elif goal_ms:
             gm = goal_ms[-1]
             goal = gm.match.objects[0]
             via_ms.remove(gm)
+            st.goal_mention = gm
         via_ms.sort(key=lambda m: not m.first)  # stable: "first" ones lead, order kept
         via = [m.match.objects[0] for m in via_ms]
         constraints = [
@@ -628,6 +826,7 @@ class RulesBackend:
             goal=goal,
             via=via,
             constraints=constraints,
+            pickup=pickup,
         )
 
 
@@ -665,6 +864,22 @@ def _cue_at(toks: list[Tok], i: int) -> tuple[list[CueKind], int]:
         if kinds:
             return kinds, size
     return [], 1
+
+
+def _locative(toks: list[Tok], i: int, scan: _Scan) -> bool:
+    """Whether the object at ``i``, in a "there is ..." clause, only says where the thing
+    is: after the thing itself, or after a preposition of place ("water near the vase")."""
+    if any(m.role == "topic" for m in scan.mine) or scan.role != "topic":
+        return True
+    j = i - 1
+    while j >= 0 and toks[j].kind == "word" and toks[j].text in DETERMINERS:
+        j -= 1
+    return j >= 0 and toks[j].kind == "word" and toks[j].text in MODIFIERS | PICKUP_PREPS
+
+
+def _after_distance(toks: list[Tok], i: int) -> bool:
+    """ "stay 50 cm from": the word at ``i`` links a distance to its object."""
+    return i > 0 and toks[i - 1].kind == "dist"
 
 
 def _role_of(kinds: list[CueKind]) -> Role | None:

@@ -28,10 +28,26 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 from lim2n.llm.interpreter import MAX_ITEMS, MAX_MARGIN, MAX_VIP, ConstraintSpec, PlanSpec
 from lim2n.llm.semantic_map import SemanticMap
 
-MAX_CLARIFY = 300
-"""Longest clarification question, in characters."""
+MAX_CLARIFY = 200
+"""Longest clarification question, in characters. llama.cpp turns ``maxLength: N`` into N
+nested grammar groups and its server crashes past a depth of 256 (300 did, on every
+request), so every length in the schema stays at or below this."""
+SCHEMA_VERSION = 2
+"""Bumped whenever the schema or its meaning changes (cached answers are keyed by it)."""
+NO_QUESTION = frozenset(
+    {"", "false", "null", "none", "no", "nil", "n/a", "na", "-", "0", "undefined", "no question"}
+)
+"""What small models write in ``clarify`` to mean "no question" (``"clarify": "false"``)."""
 
-__all__ = ["ValidationError", "plan_json_schema", "plan_model", "to_spec", "validate_answer"]
+__all__ = [
+    "ValidationError",
+    "grammar_schema",
+    "plan_json_schema",
+    "plan_model",
+    "question",
+    "to_spec",
+    "validate_answer",
+]
 
 
 def _no_bool(value: Any) -> Any:
@@ -45,6 +61,22 @@ def _number(value: Any) -> Any:
     """A margin must be a JSON number: not ``true`` (1.0 to pydantic) nor ``"0.5"``."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ValueError(f"expected a number of metres, got {type(value).__name__}")
+    return value
+
+
+def question(value: Any) -> Any:
+    """The clarification question in ``value``, or None when it says there is none.
+
+    ``false``, ``"false"``, ``"null"``, ``"None"``, ``""`` and the like are no question; any
+    other string is one; other types are left for validation to refuse.
+    """
+    if value is None or value is False:
+        return None
+    if isinstance(value, str):
+        text = value.strip()
+        if text.strip(" .!").lower() in NO_QUESTION:
+            return None
+        return text
     return value
 
 
@@ -84,7 +116,7 @@ def _plan_model(names: tuple[str, ...], regions: bool = False) -> type[BaseModel
         "via": (list[object_name], Field(max_length=MAX_ITEMS, description="in order")),
         "constraints": (list[constraint], Field(max_length=MAX_ITEMS)),
         "clarify": (
-            str | None,
+            Annotated[str | None, BeforeValidator(question)],
             Field(max_length=MAX_CLARIFY, description="a question when unsure, else null"),
         ),
     }
@@ -119,6 +151,37 @@ def plan_json_schema(smap: SemanticMap) -> dict[str, Any]:
     return schema
 
 
+MARGIN_STEP = 0.05
+"""Margin resolution in m of :func:`grammar_schema` (a said margin is a round number)."""
+
+
+def grammar_schema(schema: dict[str, Any]) -> dict[str, Any]:
+    """``schema`` for a server that turns it into a grammar (llama.cpp): each bounded number
+    becomes an enum of the values from its minimum to its maximum in MARGIN_STEP steps.
+
+    llama.cpp's converter keeps a number's type but drops its ``minimum``/``maximum``, so
+    SmolLM2 answered margins of 3 and 4 m (above MAX_MARGIN) through the grammar; an enum
+    it does enforce. Our validation still checks every answer.
+    """
+
+    def convert(node: Any) -> Any:
+        if isinstance(node, dict):
+            if node.get("type") == "number" and "minimum" in node and "maximum" in node:
+                lo, hi = float(node["minimum"]), float(node["maximum"])
+                steps = round((hi - lo) / MARGIN_STEP)
+                values = [round(lo + i * MARGIN_STEP, 2) for i in range(steps + 1)]
+                out = {k: v for k, v in node.items() if k not in ("type", "minimum", "maximum")}
+                out["enum"] = [int(v) if v.is_integer() else v for v in values]
+                return out
+            return {k: convert(v) for k, v in node.items()}
+        if isinstance(node, list):
+            return [convert(v) for v in node]
+        return node
+
+    out: dict[str, Any] = convert(schema)
+    return out
+
+
 def validate_answer(smap: SemanticMap, data: Any) -> BaseModel:
     """Validate a decoded answer; raises pydantic's ValidationError."""
     return plan_model(smap).model_validate(data)
@@ -136,5 +199,5 @@ def to_spec(plan: BaseModel) -> PlanSpec:
             ConstraintSpec(object=c["object"], margin=float(c["margin"]), kind=c["kind"])
             for c in d["constraints"]
         ],
-        clarify=d["clarify"] or None,
+        clarify=question(d["clarify"]),
     )

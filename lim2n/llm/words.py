@@ -18,12 +18,16 @@ TokKind = Literal["word", "num", "dist", "vip", "obj", "person", "punct"]
 separator."""
 CueKind = Literal[
     "goal", "via", "soft_via", "avoid", "contact", "neg", "first", "then",
-    "follow", "guide", "along", "take", "order", "wide", "or",
+    "follow", "guide", "along", "take", "order", "wide", "or", "pickup", "exist",
 ]  # fmt: skip
 """What a cue phrase says. ``order``: "before" opening a clause, which then happens after
-the next one; ``wide``: "well", "a safe" (a wide margin); ``or``: alternatives."""
-Role = Literal["goal", "via", "soft_via", "avoid", "negdest"]
-"""The part a mentioned object plays; ``negdest`` is a destination the user ruled out."""
+the next one; ``wide``: "well", "a safe" (a wide margin); ``or``: alternatives;
+``pickup``: "from", "out of" where a person is fetched; ``exist``: "there is" (a thing
+that is there, to be avoided unless a later clause says otherwise)."""
+Role = Literal["goal", "via", "soft_via", "avoid", "negdest", "pickup", "origin", "topic"]
+"""The part a mentioned object plays; ``negdest`` is a destination the user ruled out,
+``pickup`` where the person is fetched (never a stop of the route), ``origin`` where a
+trip starts ("go from the sofa to ..."), ``topic`` a thing said to be there."""
 PersonVerb = Literal["follow", "guide", "along"]
 """Cues that choose the task when a person is named."""
 Verb = Literal["follow", "guide", "along", "take"]
@@ -56,6 +60,8 @@ _CONTRACTIONS = [
     (r"\bisn'?t\b", "is not"),
     (r"\baren'?t\b", "are not"),
     (r"\blet'?s\b", "let us"),
+    (r"\bthere'?s\b", "there is"),
+    (r"\bwho'?s\b", "who is"),
     (r"'s\b", ""),
     (r"\bt\.?\s?v\.?(?=\s|$|[,;!?])", "tv"),
     (r"\bv\.i\.p\.?", "vip"),
@@ -130,8 +136,17 @@ DIST_RE = re.compile(rf"(?<![\w.]){SIGN}({NUMBER}|{NOT_A_NUMBER})\s*({UNIT_RE})\
 # "keep 0.5 away from", "0.5 from": a bare number is metres there, but "one of the chairs"
 # holds no distance; "nan" and "inf" only after "keep" or "stay" ("Nan" may be a person).
 BARE_DIST_RE = re.compile(
-    rf"(?<![\w.]){SIGN}({NUMBER}|(?<=keep |stay )(?:{NOT_A_NUMBER}))\s+(?={_MARGIN_LINK})"
+    rf"(?<![\w.]){SIGN}({NUMBER}|(?<=keep |stay )(?:{NOT_A_NUMBER}))\s+"
+    r"(?=away\s+(?:from|of)\b|clear\s+of\b)"
 )
+_KEEPING = "".join(
+    f"(?<={w} )|" for w in ("keep", "stay", "remain", "least", "keeping", "staying", "about")
+)[:-1]
+BARE_FROM_RE = re.compile(
+    rf"(?:{_KEEPING})\s*{SIGN}({NUMBER}|(?<=keep |stay )(?:{NOT_A_NUMBER}))\s+(?=from\b)"
+)
+"""A bare number before "from" is metres only after "keep", "stay", "at least" ...:
+"chair 1 from the table" names a chair."""
 VIP_RE = re.compile(
     r"\b(?:vip|very\s+important\s+person|person|pedestrian|human|guest|visitor|customer|"
     r"patient|passenger|user|participant|subject|target|id)\s*(?:number|num|nr|no|id)?\s*"
@@ -151,11 +166,13 @@ CUES: dict[CueKind, list[str]] = {
         "head for", "head towards", "head", "heading", "navigate to", "navigate", "drive to",
         "drive", "move to", "move", "walk to", "walk", "roll to", "come to", "travel to",
         "travel", "proceed to", "proceed", "return to", "return", "back to", "make your way to",
-        "make way to", "reach", "arrive at", "arrive", "approach", "find", "end at",
+        "make way to", "relocate to", "relocate", "reach", "arrive at", "arrive", "approach",
+        "find", "end at",
         "end up at", "finish at", "park at", "park by", "park next to", "park near", "park",
         "wait at", "wait by", "wait next to", "wait near", "destination", "to", "towards",
         "toward", "over to", "into", "in front of", "next to", "beside", "up to", "until",
         "run to", "bring me to", "get me to", "take me to", "final stop", "ending at",
+        "off at", "drop off at", "drop at", "leave at",
     ],
     "then": [
         "then", "finally", "after that", "afterwards", "afterward", "next", "later",
@@ -164,7 +181,7 @@ CUES: dict[CueKind, list[str]] = {
     "first": [
         "first", "firstly", "before that", "beforehand", "first of all", "to begin with",
         "to start", "start by", "start at", "on the way", "on your way", "along the way",
-        "en route", "on the route", "prior to that",
+        "en route", "on the route", "prior to that", "on the way there", "on your way there",
     ],
     "via": [
         "via", "passing by", "passing", "pass by", "pass", "past", "by way of", "going by",
@@ -206,14 +223,29 @@ CUES: dict[CueKind, list[str]] = {
         "follow", "following", "stay behind", "walk behind", "go behind", "keep behind",
         "drive behind", "tail", "shadow", "trail", "go after", "come after", "keep up with",
         "keep pace with", "stick with", "stick to", "stay with", "track", "chase", "pursue",
-        "stay close to", "keep close to",
+        "stay close to", "keep close to", "come along behind", "walk along behind",
+        "go along behind", "come behind", "follow behind", "walk after", "tag along behind",
     ],
     "guide": [
         "guide", "guiding", "lead", "leading", "escort", "escorting", "usher", "conduct",
         "shepherd", "direct",
     ],
     "along": ["accompany", "accompanying", "go with", "come with", "walk with", "walk alongside"],
-    "take": ["take", "bring", "walk", "get", "carry", "deliver", "assist", "help", "show"],
+    "take": [
+        "take", "bring", "walk", "get", "carry", "deliver", "assist", "help", "show", "meet",
+        "pick up", "collect", "fetch",
+    ],
+    "pickup": [
+        "from", "out of", "who is at", "who is by", "who is near", "who is on", "who is in",
+        "who is next to", "who is beside", "who is sitting at", "who is sitting on",
+        "who is sitting by", "who is standing at", "who is standing by", "who is standing near",
+        "who is waiting at", "who is waiting by", "who is waiting near", "who sits at",
+        "who sits on", "who waits at", "who waits by", "who stands at", "who stands by",
+    ],
+    "exist": [
+        "there is", "there are", "there was", "there were", "there will be", "there may be",
+        "there might be", "there seems to be", "there could be",
+    ],
     "order": ["before", "prior to"],
     "wide": ["well", "far", "wide", "safe", "big", "good", "lot", "plenty", "generous", "extra"],
     "or": ["or", "either"],
@@ -245,6 +277,23 @@ CLAUSE_BREAKS = frozenset({"and", "but", "while", "plus", "also", "whilst"})
 NOT_A_BAN = frozenset({"forget", "mind", "matter", "only", "problem", "worry"})
 """Words after a negation that make it no prohibition ("do not forget to pass the box")."""
 MARKER_FILLERS = frozenset({"please", "ok", "okay", "now", "so"})
+PICKUP_PREPS = frozenset({"at", "by", "near", "beside", "on", "in", "from"})
+"""Right after the person, these say where the person is: "meet Taylor at the table"."""
+PICKUP_FILLERS = frozenset({
+    "who", "is", "sitting", "standing", "waiting", "seated", "currently", "right", "now",
+    "over", "there", "sits", "stands", "waits", "still", "probably",
+})  # fmt: skip
+"""Words between the person and that preposition ("Jamie, who is sitting at ...")."""
+NOT_A_PERSON = frozenset({
+    "closer", "nearer", "further", "farther", "ready", "lost", "started", "done", "rid",
+    "together", "inside", "outside", "upstairs", "downstairs", "forward", "forwards", "ahead",
+    "going", "moving", "lower", "higher", "faster", "slower",
+})  # fmt: skip
+"""Words after "get", "walk", "take" that are no name of a person ("get closer to")."""
+THING_PRONOUNS = frozenset({"it", "that", "this"})
+SUBJECT_PRONOUNS = frozenset({"he", "she", "they"})
+"""A person named before, as the subject of a new clause ("he is at the desk")."""
+"""Words that refer back to the last thing mentioned ("there is a spill, avoid it")."""
 """Words a clause of only "first" / "then" may also hold ("ok, then")."""
 
 DETERMINERS = _folded({

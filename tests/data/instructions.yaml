@@ -93,3 +93,14 @@
 - {text: "Guide me to the fridge", task: guide, clarify: [VIP, Robin]}
 - {text: "follow Robin or Alex", task: follow, clarify: [Robin, Alex]}
 - {text: "Go past the bookshelf", clarify: [bookshelf, Where]}
+# --- semantic roles (issue 18): pick-up place, ordered stops, hazards, rooms ---
+- {text: "Take Alex to the fridge from the sofa", task: guide, vip: 2, goal: fridge}
+- {text: "Meet Robin at the dining table and escort them to the sofa", task: guide, vip: 1, goal: sofa}
+- {text: "Go with Robin, who is at the couch, to the fridge", task: guide, vip: 1, goal: fridge}
+- {text: "Go to the box after passing the sofa and then the fridge", goal: box, via: [sofa, fridge]}
+- {text: "Take person 2 to the fridge via the bookshelf and then the box", task: guide, vip: 2, goal: fridge, via: [bookshelf, box]}
+- {text: "Please go to the fridge. There is a box on the floor, avoid it, and stay 50 cm from the dining table.", goal: fridge, constraints: [[box, sz, 0.3], [dining_table, sz, 0.5]]}
+- {text: "Go to the sofa. Someone left a rug on the floor, keep off it.", goal: sofa, constraints: [[carpet, po, 0.0]]}
+- {text: "Take Robin out of the armchair and over to the kitchen counter", task: guide, vip: 1, goal: kitchen_counter}
+- {text: "navigate to the living room", clarify: [living room]}
+- {text: "bring Sam from the sofa to the fridge", task: guide, clarify: [sam]}
