@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import reprlib
 import types
 import typing
 from collections.abc import Iterable, Mapping
@@ -87,6 +88,17 @@ def num(
     if isinstance(default, list | dict):
         raise TypeError("num() takes a number or a tuple of numbers")
     return dataclasses.field(default=default, metadata={"range": rng})
+
+
+_BRIEF = reprlib.Repr()
+_BRIEF.maxlevel, _BRIEF.maxlist, _BRIEF.maxtuple, _BRIEF.maxdict = 2, 4, 4, 4
+_BRIEF.maxstring, _BRIEF.maxother, _BRIEF.maxlong = 60, 60, 40
+
+
+def brief(value: Any) -> str:
+    """A short ``repr`` of ``value`` for a message: a few levels and items of it, and never
+    the whole of a nested value (a YAML alias bomb shares one list a billion times over)."""
+    return _BRIEF.repr(value)
 
 
 def _numbers(value: Any) -> list[float | int]:

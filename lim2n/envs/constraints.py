@@ -32,8 +32,8 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from lim2n.config import ConfigError, check_keys, num, validate
-from lim2n.envs.occupancy import MAX_COORDINATE, brief
+from lim2n.config import ConfigError, brief, check_keys, num, validate
+from lim2n.envs.occupancy import MAX_COORDINATE
 from lim2n.envs.static_map import MAX_ID
 from lim2n.envs.types import FloatArray
 from lim2n.errors import OptionError

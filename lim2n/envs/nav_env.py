@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 from shapely.geometry import Point, Polygon
 
-from lim2n.config import ConfigError
+from lim2n.config import ConfigError, brief
 from lim2n.envs.config import EnvConfig
 from lim2n.envs.constraints import (
     Constraint,
@@ -33,7 +33,6 @@ from lim2n.envs.guidance import Guidance
 from lim2n.envs.lidar import Lidar
 from lim2n.envs.merged_scan import RegionSet, merge_scan
 from lim2n.envs.observation import build_observation
-from lim2n.envs.occupancy import brief
 from lim2n.envs.pedestrians import Crowd, PedestrianSpec
 from lim2n.envs.robot import make_robot
 from lim2n.envs.static_map import MAX_ID, StaticMap, rectangle

@@ -32,7 +32,6 @@ side or its origin lies more than :data:`MAX_COORDINATE` m out.
 from __future__ import annotations
 
 import math
-import reprlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,7 +39,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from lim2n.config import ConfigError, check_keys, load_yaml
+from lim2n.config import ConfigError, brief, check_keys, load_yaml
 from lim2n.envs.types import FloatArray
 
 NAV2_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
@@ -59,17 +58,6 @@ MAX_IMAGE_BYTES = 64 * 1024 * 1024
 """The largest map image file read."""
 MIN_RESOLUTION = 0.001
 """The finest grid resolution in m per cell."""
-
-
-_BRIEF = reprlib.Repr()
-_BRIEF.maxlevel, _BRIEF.maxlist, _BRIEF.maxtuple, _BRIEF.maxdict = 2, 4, 4, 4
-_BRIEF.maxstring, _BRIEF.maxother, _BRIEF.maxlong = 60, 60, 40
-
-
-def brief(value: Any) -> str:
-    """A short ``repr`` of ``value`` for a message: a few levels and items of it, and never
-    the whole of a nested value (a YAML alias bomb shares one list a billion times over)."""
-    return _BRIEF.repr(value)
 
 
 def path_words(path: str | Path) -> str:
@@ -408,7 +396,6 @@ __all__ = [
     "UNKNOWN",
     "GridError",
     "OccupancyGrid",
-    "brief",
     "is_file",
     "is_nav2_map",
     "nav2_cells",

@@ -47,13 +47,12 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from lim2n.config import ConfigError, check_keys
+from lim2n.config import ConfigError, brief, check_keys
 from lim2n.envs.occupancy import (
     MAX_COORDINATE,
     MAX_MAP_SIDE,
     GridError,
     OccupancyGrid,
-    brief,
     is_file,
     is_nav2_map,
     path_words,

@@ -30,15 +30,14 @@ from lim2n.envs.geometry import (
     segment_segments_distance,
 )
 from lim2n.envs.lidar import GridMarch
-from lim2n.envs.occupancy import OccupancyGrid
+from lim2n.envs.occupancy import MAX_MAP_SIDE, OccupancyGrid
 from lim2n.envs.static_map import (
     StaticMap,
     polygon_segments,
 )
 from lim2n.envs.types import FloatArray
 
-MAX_MAP_SIDE = 200.0
-"""The widest and tallest map in m the world rasterises (a large office floor is 100 m)."""
+# MAX_MAP_SIDE (200 m) is the map files' own cap (occupancy.py): one limit for a map, read or built.
 MAX_RASTER_CELLS = 25_000_000
 """The most raster cells a world may have (200 x 125 m at 0.05 m): each reset copies, draws
 and distance-transforms the raster."""

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Literal
 
-from lim2n.config import ConfigError, parse_json, read_text
+from lim2n.config import ConfigError, brief, parse_json, read_text
 from lim2n.llm import clarify
 from lim2n.llm.interpreter import MAX_MARGIN, PlanSpec
 from lim2n.llm.semantic_map import SemanticMap
@@ -143,11 +143,6 @@ EXAMPLE = {
     "clarify": None,
 }
 """The shape of an answer, shown in the prompt when the server does not enforce the schema."""
-
-
-def brief(value: object) -> str:
-    """A short repr of a bad option for a message."""
-    return _short(repr(value), 80)
 
 
 FUNCTIONS = """\
