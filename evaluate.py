@@ -1,7 +1,8 @@
 """The paper's benchmark: ``python evaluate.py --out results [--quick]``.
 
-Runs the six tests (plus following and guiding) in the Static and Pedestrian scenarios for
-the methods ``lim2n``, ``rl_without_ci`` and ``planner_with_ci``, and writes
+Runs Benchmark v2: on every map of the suite (the apartment and the held-out homes), the
+six tests plus following and guiding, in the Static, Pedestrian and Crowd scenarios, for the
+methods ``lim2n``, ``rl_without_ci`` and ``planner_with_ci``, and writes
 ``OUT/summary.json``, ``OUT/results.md`` and the figures. ``--policy`` instead evaluates one
 policy (``planner``, ``gap``, ``random`` or a model ``.zip``) on random ``lim2n/Nav-v0`` episodes,
 on ``--map MAP`` (a built-in name, a lim2n map YAML or a Nav2 map YAML) if given.
@@ -83,8 +84,9 @@ def _main(argv: Sequence[str] | None) -> int:
     parser.add_argument("--no-progress", action="store_true")
     parser.add_argument("--policy", help="instead: evaluate one policy on random Nav-v0 episodes")
     parser.add_argument(
-        "--map", help="with --policy: the map of the episodes (env world.map), a built-in map "
-        "name, lim2n map YAML or Nav2 map_server YAML",
+        "--map", nargs="+", help="the benchmark's maps (built-in maps with a test set); with "
+        "--policy: the one map of the episodes (env world.map), a built-in map name, lim2n "
+        "map YAML or Nav2 map_server YAML",
     )  # fmt: skip
     parser.add_argument(
         "--env",
@@ -96,11 +98,8 @@ def _main(argv: Sequence[str] | None) -> int:
         "env, for every method",
     )
     args = parser.parse_args(argv)
-    if args.map and not args.policy:
-        raise _Refused(
-            "--map goes with --policy (random episodes on that map); the benchmark's "
-            "scenarios bring their own maps"
-        )
+    if args.map and args.policy and len(args.map) > 1:
+        raise _Refused("--policy takes one --map (random episodes on that map)")
     if args.policy:
         from lim2n.bench import evaluate, policy_env_config
         from lim2n.cli import map_reference
@@ -109,7 +108,7 @@ def _main(argv: Sequence[str] | None) -> int:
         try:
             settings = list(args.env)
             if args.map:
-                settings.append(f"world.map={json.dumps(map_reference(args.map))}")
+                settings.append(f"world.map={json.dumps(map_reference(args.map[0]))}")
             env_cfg = policy_env_config(args.policy, settings)
             result = evaluate(
                 args.policy, env_cfg, args.episodes or 20, 1000 if args.seed is None else args.seed
@@ -134,6 +133,7 @@ def _main(argv: Sequence[str] | None) -> int:
             {
                 "methods": args.method,
                 "scenarios": args.scenario,
+                "maps": args.map,
                 "tests": six if args.tests else None,
                 "extra_tests": extra,
                 "episodes": args.episodes,
@@ -150,11 +150,14 @@ def _main(argv: Sequence[str] | None) -> int:
     out = Path(args.out)
     summary = write_report(cfg, results, out)
     for scenario, methods in summary.items():
+        if scenario == "per_map":
+            continue
         for method, s in methods.items():
+            lo, hi = s["success_rate_ci95"]
             print(
                 f"{scenario:10s} {method:16s} success {s['success_rate']:.0%}"
-                f"  alpha {s['alpha']:.0%}  beta {s['beta']:.0%}  gamma {s['gamma']:.0%}"
-                f"  collision {s['collision']:.0%}"
+                f" [{lo:.0%}, {hi:.0%}]  alpha {s['alpha']:.0%}  beta {s['beta']:.0%}"
+                f"  gamma {s['gamma']:.0%}  collision {s['collision']:.0%}"
             )
     print(f"wrote {out / 'summary.json'}, {out / 'results.md'} and figures")
     return 0

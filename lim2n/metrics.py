@@ -84,11 +84,26 @@ def run_episode(
     trail: bool = False,
 ) -> dict[str, Any]:
     """One episode of ``act`` in ``env``: the outcome, the failure flags, the path, and the
-    social and following metrics; with ``trail``, also the robot's positions ``[[x, y], ...]``
-    from the start on. Everything is read from ``info``, so any env with the keys of
-    ``lim2n/Nav-v0``'s info works."""
+    social and task metrics; with ``trail``, also the robot's positions ``[[x, y], ...]``
+    from the start on. Everything is read from ``info`` (and, for SPL, the env's
+    ``shortest_path_length`` where it has one), so any env with the keys of
+    ``lim2n/Nav-v0``'s info works.
+
+    The metrics beside the outcome (Francis et al. 2023, "Principles and Guidelines for
+    Evaluating Social Robot Navigation Algorithms"): ``spl`` (success weighted by the
+    shortest path over the path driven; None without a reference), ``min_pedestrian_distance``
+    (body to body, m), ``personal_space_s`` (time a person's body was within the personal
+    space of the robot's), ``jerk`` (mean magnitude of the third time derivative of the
+    robot's position, m/s³), ``follow_band_fraction`` and ``guide_lead_fraction`` (share of
+    the steps, from the first time the robot reached the VIP, in which it led the VIP).
+    """
     obs, info = env.reset(seed=seed, options=options)
-    steps, intrusions = 0, 0
+    dt = float(env.get_wrapper_attr("config").dt)
+    try:
+        shortest = env.get_wrapper_attr("shortest_path_length")()
+    except AttributeError:
+        shortest = None
+    steps, intrusions, leading, since_lead = 0, 0, 0, 0
     min_ped = math.inf
     vip: list[float] = []
     positions = [list(info["pose"][:2])]
@@ -96,23 +111,36 @@ def run_episode(
     while True:
         obs, _, terminated, truncated, info = env.step(act(obs))
         steps += 1
-        if trail:
-            positions.append(list(info["pose"][:2]))
+        positions.append(list(info["pose"][:2]))
         min_ped = min(min_ped, float(info["pedestrian_distance"]))
         intrusions += bool(info["personal_space_intrusion"])
+        if info["guide_leading"] or since_lead:
+            since_lead += 1
+            leading += bool(info["guide_leading"])
         if math.isfinite(info["vip_distance"]):
             vip.append(float(info["vip_distance"]))
         if terminated or truncated:
             break
+    flags = outcome(info, truncated)
+    path = float(info["path_length"])
     result: dict[str, Any] = {
         "seed": seed,
         "task": info["task"],
-        **outcome(info, truncated),
-        "time_s": steps * float(env.get_wrapper_attr("config").dt),
-        "path_m": float(info["path_length"]),
+        **flags,
+        "time_s": steps * dt,
+        "path_m": path,
+        "shortest_path_m": shortest,
+        "spl": (
+            None
+            if shortest is None
+            else float(flags["success"]) * shortest / max(shortest, path, 1e-9)
+        ),
         "min_pedestrian_distance": min_ped,
         "intrusion_share": intrusions / steps,
+        "personal_space_s": intrusions * dt,
+        "jerk": mean_jerk(np.asarray(positions), dt),
         "follow_band_fraction": float(info["follow_band_fraction"]),
+        "guide_lead_fraction": leading / since_lead if since_lead else None,
         "mean_vip_distance": float(np.mean(vip)) if vip else None,
     }
     if trail:
@@ -120,8 +148,25 @@ def run_episode(
     return result
 
 
+def mean_jerk(positions: np.ndarray, dt: float) -> float:
+    """Mean magnitude of the third finite difference of ``positions`` (N, 2) sampled every
+    ``dt`` s, in m/s³ (0 for fewer than four samples)."""
+    if len(positions) < 4:
+        return 0.0
+    j = np.diff(positions, n=3, axis=0) / dt**3
+    return float(np.mean(np.hypot(j[:, 0], j[:, 1])))
+
+
+def _mean(values: list[Any]) -> float | None:
+    known = [float(v) for v in values if v is not None and math.isfinite(v)]
+    return float(np.mean(known)) if known else None
+
+
 def summarise(episodes: list[dict[str, Any]]) -> dict[str, Any]:
-    """Rates in [0, 1] over ``episodes``, and time and path length of the successful ones."""
+    """Rates in [0, 1] over ``episodes``; time and path length of the successful ones; and
+    the means of the other metrics of :func:`run_episode` over the episodes that have them
+    (``min_pedestrian_distance``: the mean of each episode's least distance, over episodes
+    with people; None where no episode has the metric)."""
     n = len(episodes)
     out: dict[str, Any] = {"episodes": n}
     for key in RATE_KEYS:
@@ -131,14 +176,32 @@ def summarise(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     ok = [e for e in episodes if e["success"]]
     out["time_to_goal_s"] = float(np.mean([e["time_s"] for e in ok])) if ok else None
     out["path_length_m"] = float(np.mean([e["path_m"] for e in ok])) if ok else None
+    for key in MEAN_KEYS:
+        if key == "follow_band_fraction":
+            out[key] = _mean([e.get(key) for e in episodes if e.get("task") == "follow"])
+        else:
+            out[key] = _mean([e.get(key) for e in episodes])
     return out
+
+
+MEAN_KEYS = (
+    "spl",
+    "min_pedestrian_distance",
+    "personal_space_s",
+    "jerk",
+    "follow_band_fraction",
+    "guide_lead_fraction",
+)
+"""The per-episode metrics that :func:`summarise` averages."""
 
 
 __all__ = [
     "FAILURES",
+    "MEAN_KEYS",
     "OUTCOME_FLAGS",
     "RATE_KEYS",
     "Policy",
+    "mean_jerk",
     "outcome",
     "reason",
     "run_episode",

@@ -65,6 +65,12 @@ of :func:`make_plan` gave it (a name, a path or a loaded map)."""
 CLICKED_GOAL = "clicked goal"
 ROUTE_END = "end of the traced route"
 NO_GOAL = "no goal: click on the map (Goal tool), trace a route, or name a place in the instruction"
+NO_DRAWING = (
+    "You mention something you drew, but there is no loop drawn on the map: draw a loop "
+    "round it, or name it."
+)
+"""The question when the text keeps away from a drawing ("avoid the area I circled") and
+the sketch has no closed loop to say where it is."""
 
 
 class PlanError(InputError):
@@ -94,6 +100,10 @@ class Plan:
     constraints: tuple[Constraint, ...] = ()
     clarify: str | None = None
     sources: Sources = field(default_factory=Sources)
+    drawing: bool = field(default=False, compare=False)
+    """The text keeps away from something the user drew ("avoid the area I circled"),
+    which only the sketch's loops place: :func:`fuse` asks for one when there is none. Set
+    by :func:`parse_text`; no part of what the robot is told (and not in the JSON)."""
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
@@ -220,6 +230,8 @@ def fuse(text: Plan | None, sketch: SketchResult | None, via_radius: float = 0.5
     clarify = base.clarify
     if clarify and base.goal is None and goal is not None and _asks_for_goal(clarify):
         clarify = None
+    if clarify is None and base.drawing and not sketched:
+        clarify = NO_DRAWING  # "avoid the area I circled", and no loop drawn
     plan = Plan(
         task=base.task,
         vip=base.vip,
@@ -295,7 +307,16 @@ def parse_text(
     if not text.strip():
         return None
     raw = (parse or _parse_instruction)(text.strip(), map, backend)
-    return Plan.from_json(raw, "the parsed plan", via_radius)
+    plan = Plan.from_json(raw, "the parsed plan", via_radius)
+    return replace(plan, drawing=True) if _refers_to_drawing(text, map) else plan
+
+
+def _refers_to_drawing(text: str, map: Any) -> bool:
+    """Whether the text keeps away from something drawn on the map
+    (:func:`lim2n.llm.rules.refers_to_drawing`)."""
+    from lim2n.llm.rules import refers_to_drawing
+
+    return refers_to_drawing(text, map)
 
 
 def read_sketch(
@@ -353,6 +374,7 @@ def _parse_instruction(text: str, map: Any, backend: str) -> dict[str, Any]:
 
 __all__ = [
     "CLICKED_GOAL",
+    "NO_DRAWING",
     "NO_GOAL",
     "PLAN_KEYS",
     "ROUTE_END",

@@ -68,7 +68,7 @@ def test_benchmark_tests_parse_to_their_expected_plans() -> None:
     (minus constraints that come from the sketch)."""
     tests = yaml.safe_load(
         (Path(__file__).parents[1] / "lim2n/envs/scenarios/tests.yaml").read_text()
-    )
+    )["tests"]
     for t in tests:
         plan = parse_instruction(t["instruction"])
         exp = t["expected"]

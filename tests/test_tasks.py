@@ -197,12 +197,26 @@ def test_guide_keeps_leading_between_near_and_far() -> None:
 
 def test_guided_vip_stands_beyond_follow_range() -> None:
     env, slot = guide_env([2.6, 2.2])
-    env.crowd.positions[slot] = [1.2, 2.2]  # 2.3 m > vip_follow_range
+    env.crowd.positions[slot] = [0.9, 2.2]  # 2.6 m: past guide_far, the robot has lost it
     before = env.crowd.positions[slot].copy()
     for _ in range(20):
         env.step(STILL)
+        assert not env.task.leading  # the robot turns back for it
         assert env.crowd.speeds[slot] == 0.0
     assert math.dist(env.crowd.positions[slot], before) < 0.02
+
+
+def test_guided_vip_keeps_after_a_leading_robot_up_to_guide_far() -> None:
+    """Between vip_follow_range (2.0 m) and guide_far (2.5 m) the robot still leads; the VIP
+    must come along, or a robot waiting at the goal and a VIP waiting for it deadlock."""
+    env, slot = guide_env([2.6, 2.2])
+    assert env.task.leading
+    env.crowd.positions[slot] = [1.2, 2.2]  # 2.3 m: beyond vip_follow_range, within guide_far
+    env.step(STILL)
+    assert env.task.leading and env.crowd.speeds[slot] > 0.0
+    for _ in range(20):
+        env.step(STILL)
+    assert env.task.vip_distance() < 2.0
 
 
 def test_guided_vip_walks_after_robot_when_close() -> None:

@@ -1,174 +1,253 @@
-"""The benchmark's report: ``summary.json`` in DESIGN.md's contract, ``results.md``'s tables."""
+"""The benchmark's report: ``summary.json`` in DESIGN.md's contract, ``results.md``'s tables.
+
+``summary.json`` is ``scenario -> method -> block`` over every map and test of the run, and
+``per_map -> map -> scenario -> method -> block`` for each map. A block holds the rates
+(``success_rate``, ``alpha``, ``beta``, ``gamma``, ``collision``, ``timeout``, ``completed``,
+``collision_pedestrian``), each with its 95% bootstrap interval ``<rate>_ci95``; the number
+of episodes; time and path of the successful episodes; the social and task metrics of
+:data:`lim2n.metrics.MEAN_KEYS`; ``per_test`` (test -> the same block); and at the top
+level ``paired`` (other method -> :func:`lim2n.bench.stats.paired` on the same episodes).
+"""
 
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from lim2n.bench.figures import figures
 from lim2n.bench.runner import METHODS, EvalConfig, order_of_test
-from lim2n.metrics import summarise
+from lim2n.bench.stats import paired, rate_ci
+from lim2n.metrics import MEAN_KEYS, summarise
+
+RATES = (
+    "success_rate",
+    "alpha",
+    "beta",
+    "gamma",
+    "collision",
+    "timeout",
+    "completed",
+    "collision_pedestrian",
+)
+"""The rates of a block, each with ``<rate>_ci95``."""
+_FLAG = {"success_rate": "success"}  # the episode key of a rate, where the names differ
 
 
-def summarise_runs(results: list[dict[str, Any]], tests: Iterable[str]) -> dict[str, Any]:
-    """``summary.json`` in DESIGN.md's contract: scenario -> method -> rates and per-test rates.
-
-    The top-level rates of a method cover the six tests (``tests``); the following and
-    guiding tests appear under ``per_test`` only.
-    """
-    tests = list(tests)
+def summarise_runs(
+    results: list[dict[str, Any]], tests: Iterable[str] | None = None
+) -> dict[str, Any]:
+    """``summary.json`` in DESIGN.md's contract (see the module docstring). ``tests``
+    limits the tests the blocks cover (default: every test of ``results``; following and
+    guiding count like the six)."""
+    if tests is not None:
+        keep = set(tests)
+        results = [r for r in results if r["test"] in keep]
     out: dict[str, Any] = {}
-    for r in results:
-        out.setdefault(r["scenario"], {}).setdefault(r["method"], [])
-    for scenario, methods in out.items():
-        for method in list(methods):
-            runs = [r for r in results if r["scenario"] == scenario and r["method"] == method]
-            six = [r for r in runs if r["test"] in tests]
-            block = _contract(summarise(six) if six else summarise(runs))
-            block["per_test"] = {
-                t: _contract(summarise([r for r in runs if r["test"] == t]))
-                for t in sorted({r["test"] for r in runs}, key=order_of_test)
-            }
-            methods[method] = block
-    return out
-
-
-def _contract(s: dict[str, Any]) -> dict[str, Any]:
-    keys = ("success_rate", "alpha", "beta", "gamma", "collision", "timeout", "episodes")
-    out = {k: s[k] for k in keys}
-    out.update(
-        {
-            "completed": s["completed"],
-            "collision_pedestrian": s["collision_pedestrian"],
-            "time_to_goal_s": s["time_to_goal_s"],
-            "path_length_m": s["path_length_m"],
+    for scenario, runs in _groups(results, "scenario").items():
+        out[scenario] = {
+            method: _block(these, ("map", "test")) for method, these in _by_method(runs).items()
         }
-    )
+        for method, block in out[scenario].items():
+            block["paired"] = {
+                other: _paired(runs, method, other) for other in out[scenario] if other != method
+            }
+    out["per_map"] = {
+        map_name: {
+            scenario: {method: _block(these, ("test",)) for method, these in _by_method(s).items()}
+            for scenario, s in _groups(runs, "scenario").items()
+        }
+        for map_name, runs in _groups(results, "map").items()
+    }
     return out
 
 
+def _groups(results: list[dict[str, Any]], key: str) -> dict[str, list[dict[str, Any]]]:
+    out: dict[str, list[dict[str, Any]]] = {}
+    for r in results:
+        out.setdefault(r.get(key, "apartment") if key == "map" else r[key], []).append(r)
+    return out
+
+
+def _by_method(runs: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
+    groups = _groups(runs, "method")
+    return {m: groups[m] for m in sorted(groups, key=_method_order)}
+
+
+def _method_order(m: str) -> tuple[int, str]:
+    return (METHODS.index(m), "") if m in METHODS else (len(METHODS), m)
+
+
+def _block(runs: list[dict[str, Any]], strata: tuple[str, ...]) -> dict[str, Any]:
+    """Rates with their intervals (resampled within ``strata`` cells), means, per test."""
+    block = _rates(runs, strata)
+    block["per_test"] = {
+        t: _rates(these, ("map",))
+        for t, these in sorted(_groups(runs, "test").items(), key=lambda kv: order_of_test(kv[0]))
+    }
+    return block
+
+
+def _rates(runs: list[dict[str, Any]], strata: tuple[str, ...]) -> dict[str, Any]:
+    s = summarise(runs)
+    cells = [tuple(r.get(k, "apartment") for k in strata) for r in runs]
+    out: dict[str, Any] = {}
+    for rate in RATES:
+        out[rate] = s[rate]
+        out[f"{rate}_ci95"] = rate_ci([r[_FLAG.get(rate, rate)] for r in runs], cells)
+    out["episodes"] = s["episodes"]
+    out["time_to_goal_s"] = s["time_to_goal_s"]
+    out["path_length_m"] = s["path_length_m"]
+    out.update({k: s[k] for k in MEAN_KEYS})
+    return out
+
+
+def _paired(runs: list[dict[str, Any]], a: str, b: str) -> dict[str, Any]:
+    """Success of ``a`` against ``b`` on the episodes both ran (same map, test and seed)."""
+
+    def key(r: dict[str, Any]) -> tuple[Any, ...]:
+        return (r.get("map", "apartment"), r["test"], r["seed"])
+
+    theirs = {key(r): r["success"] for r in runs if r["method"] == b}
+    pairs = [(r["success"], theirs[key(r)]) for r in runs if r["method"] == a and key(r) in theirs]
+    return paired([p[0] for p in pairs], [p[1] for p in pairs])
+
+
+# -- results.md ---------------------------------------------------------------------------
 def write_report(cfg: EvalConfig, results: list[dict[str, Any]], out: Path) -> dict[str, Any]:
     """Write ``summary.json``, ``episodes.json``, ``results.md`` and the figures to ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    summary = summarise_runs(results, cfg.tests)
+    summary = summarise_runs(results)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (out / "episodes.json").write_text(json.dumps(results) + "\n")
-    lines = [
-        "# Benchmark results",
-        "",
-        f"{cfg.episodes} episodes per test, seeds {cfg.seed}..{cfg.seed + cfg.episodes - 1}; "
-        f"told: {cfg.told}; model: `{cfg.model}`"
-        + (f"; env: {', '.join(f'`{s}`' for s in cfg.env)}." if cfg.env else "."),
-        "",
-        "## Failure rates over the six tests (the paper's table)",
-        "",
-        "| scenario | method | success | alpha | beta | gamma | collision | timeout |"
-        " time to goal (s) | path (m) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for scenario, methods in summary.items():
-        for method, s in methods.items():
-            lines.append(
-                f"| {scenario} | {method} | {_pct(s['success_rate'])} | {_pct(s['alpha'])} | "
-                f"{_pct(s['beta'])} | {_pct(s['gamma'])} | {_pct(s['collision'])} | "
-                f"{_pct(s['timeout'])} | {_num(s['time_to_goal_s'])} | {_num(s['path_length_m'])} |"
-            )
-    lines += ["", "## Success rate per test", ""]
-    for scenario, methods in summary.items():
-        tests = list(next(iter(methods.values()))["per_test"])
-        lines += [
-            f"### {scenario}",
-            "",
-            "| method | " + " | ".join(tests) + " |",
-            "|---|" + "---|" * len(tests),
-        ]
-        for method, s in methods.items():
-            row = " | ".join(_pct(s["per_test"][t]["success_rate"]) for t in tests)
-            lines.append(f"| {method} | {row} |")
-        lines.append("")
-    lines += _task_lines(results)
-    lines += _social_lines(results)
-    (out / "results.md").write_text("\n".join(lines) + "\n")
+    (out / "results.md").write_text("\n".join(report_lines(cfg, summary)) + "\n")
     figures(summary, results, out)
     return summary
 
 
-def _task_lines(results: list[dict[str, Any]]) -> list[str]:
-    """Following and guiding: success, time, share of time in the follow band, VIP distance."""
-    rows = [
-        "## Following and guiding",
+def report_lines(cfg: EvalConfig, summary: dict[str, Any]) -> list[str]:
+    """``results.md``: every rate with its 95% interval."""
+    scenarios = {k: v for k, v in summary.items() if k != "per_map"}
+    maps = list(summary.get("per_map", {}))
+    tests = (*cfg.tests, *cfg.extra_tests)
+    lines = [
+        "# Benchmark results",
         "",
-        "| scenario | test | method | success | time (s) | time in follow band |"
-        " mean robot-VIP distance (m) |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    keys = sorted(
-        {(r["scenario"], r["test"], r["method"]) for r in results if r["task"] != "goto"},
-        key=lambda k: (k[0] != "static", order_of_test(k[1]), METHODS.index(k[2])),
-    )
-    for scenario, test, method in keys:
-        runs = [
-            r
-            for r in results
-            if (r["scenario"], r["test"], r["method"]) == (scenario, test, method)
-        ]
-        vip = [r["mean_vip_distance"] for r in runs if r["mean_vip_distance"] is not None]
-        band = (
-            _num(float(np.mean([r["follow_band_fraction"] for r in runs])), 2)
-            if test == "follow"
-            else "—"
-        )
-        rows.append(
-            f"| {scenario} | {test} | {method} | {_pct(np.mean([r['success'] for r in runs]))} | "
-            f"{_num(float(np.mean([r['time_s'] for r in runs])))} | {band} | "
-            f"{_num(float(np.mean(vip)), 2) if vip else '—'} |"
-        )
-    return [*rows, ""]
-
-
-def _social_lines(results: list[dict[str, Any]]) -> list[str]:
-    rows = [
-        "## Social metrics",
+        f"Maps: {', '.join(maps)}. Tests: {', '.join(tests)}. {cfg.episodes} episodes per "
+        f"map, scenario, test and method (seeds {cfg.seed}..{cfg.seed + cfg.episodes - 1}, "
+        f"the same for every method); told: {cfg.told}; model: `{cfg.model}`"
+        + (f"; env: {', '.join(f'`{s}`' for s in cfg.env)}." if cfg.env else "."),
         "",
-        "| scenario | method | min distance to people (m) |"
-        " personal-space intrusions (share of steps) |",
-        "|---|---|---|---|",
+        "Rates are in % with their 95% stratified bootstrap interval in brackets (episodes "
+        "resampled within each map and test). An interval of a single value means every "
+        "episode of every cell ended the same way; it does not mean certainty.",
+        "",
+        "## All maps together",
+        "",
     ]
-    seen = set()
-    for r in results:
-        key = (r["scenario"], r["method"])
-        if key in seen:
-            continue
-        seen.add(key)
-        runs = [x for x in results if (x["scenario"], x["method"]) == key]
-        d = [
-            x["min_pedestrian_distance"]
-            for x in runs
-            if math.isfinite(x["min_pedestrian_distance"])
-        ]
-        intr = [x["intrusion_share"] for x in runs]
-        rows.append(
-            f"| {key[0]} | {key[1]} | {_contact(min(d)) if d else 'no people'} | "
-            f"{_num(float(np.mean(intr)), 3)} |"
+    lines += _rate_table([(sc, m, b) for sc, ms in scenarios.items() for m, b in ms.items()])
+    lines += ["", "### Social and task metrics", ""]
+    lines += _metric_table([(sc, m, b) for sc, ms in scenarios.items() for m, b in ms.items()])
+    lines += ["", "### Paired comparisons (success, same episodes)", ""]
+    lines += [
+        "| scenario | method | against | pairs | difference (points) | only this one | "
+        "only the other | McNemar p |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for sc, ms in scenarios.items():
+        names = list(ms)
+        for i, m in enumerate(names):
+            for other in names[i + 1 :]:
+                p = ms[m]["paired"][other]
+                lo, hi = p["diff_ci95"]
+                lines.append(
+                    f"| {sc} | {m} | {other} | {p['pairs']} | {100 * p['diff']:+.0f} "
+                    f"[{100 * lo:+.0f}, {100 * hi:+.0f}] | {p['only_a']} | {p['only_b']} | "
+                    f"{_p(p['p_mcnemar'])} |"
+                )
+    lines += ["", "### Success per test", ""]
+    lines += _test_table([(sc, m, b) for sc, ms in scenarios.items() for m, b in ms.items()], tests)
+    for map_name in maps:
+        per = summary["per_map"][map_name]
+        rows = [(sc, m, b) for sc, ms in per.items() for m, b in ms.items()]
+        lines += ["", f"## {map_name}", ""]
+        lines += _rate_table(rows)
+        lines += ["", "Success per test:", ""]
+        lines += _test_table(rows, tests)
+        lines += ["", "Social and task metrics:", ""]
+        lines += _metric_table(rows)
+    return lines
+
+
+_TABLE_RATES = (
+    "success_rate",
+    "alpha",
+    "beta",
+    "gamma",
+    "collision",
+    "collision_pedestrian",
+    "timeout",
+)
+
+
+def _rate_table(rows: list[tuple[str, str, dict[str, Any]]]) -> list[str]:
+    out = [
+        "| scenario | method | episodes | success | alpha | beta | gamma | collision | "
+        "with people | timeout |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for sc, m, b in rows:
+        cells = " | ".join(_rate(b, k) for k in _TABLE_RATES)
+        out.append(f"| {sc} | {m} | {b['episodes']} | {cells} |")
+    return out
+
+
+def _test_table(rows: list[tuple[str, str, dict[str, Any]]], tests: Iterable[str]) -> list[str]:
+    tests = [t for t in tests if any(t in b["per_test"] for _, _, b in rows)]
+    out = [
+        "| scenario | method | " + " | ".join(tests) + " |",
+        "|---|---|" + "---|" * len(tests),
+    ]
+    for sc, m, b in rows:
+        cells = " | ".join(
+            _rate(b["per_test"][t], "success_rate") if t in b["per_test"] else "—" for t in tests
         )
-    return [*rows, ""]
+        out.append(f"| {sc} | {m} | {cells} |")
+    return out
 
 
-def _contact(d: float) -> str:
-    return "0 (contact)" if d <= 0 else f"{d:.2f}"
+def _metric_table(rows: list[tuple[str, str, dict[str, Any]]]) -> list[str]:
+    out = [
+        "| scenario | method | SPL | time to goal (s) | path (m) | min distance to people (m) |"
+        " in personal space (s) | jerk (m/s³) | follow band | guide lead |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for sc, m, b in rows:
+        out.append(
+            f"| {sc} | {m} | {_num(b['spl'], 2)} | {_num(b['time_to_goal_s'])} | "
+            f"{_num(b['path_length_m'])} | {_num(b['min_pedestrian_distance'], 2)} | "
+            f"{_num(b['personal_space_s'])} | {_num(b['jerk'], 1)} | "
+            f"{_share(b['follow_band_fraction'])} | {_share(b['guide_lead_fraction'])} |"
+        )
+    return out
 
 
-def _pct(v: float | None) -> str:
-    return "—" if v is None else f"{100 * v:.0f}%"
+def _rate(block: dict[str, Any], key: str) -> str:
+    lo, hi = block[f"{key}_ci95"]
+    return f"{100 * block[key]:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]"
 
 
 def _num(v: float | None, digits: int = 1) -> str:
     return "—" if v is None else f"{v:.{digits}f}"
 
 
-__all__ = ["summarise_runs", "write_report"]
+def _share(v: float | None) -> str:
+    return "—" if v is None else f"{100 * v:.0f}%"
+
+
+def _p(p: float) -> str:
+    return "< 0.001" if p < 0.001 else f"{p:.3f}"
+
+
+__all__ = ["RATES", "report_lines", "summarise_runs", "write_report"]

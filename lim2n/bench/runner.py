@@ -1,4 +1,5 @@
-"""The benchmark runner: tests x scenarios x methods, each episode in a worker process.
+"""The benchmark runner: maps x scenarios x tests x methods x seeds, episodes in worker
+processes (each keeps its envs and its policies from one episode to the next).
 
 Methods (names are a public contract, DESIGN.md):
 
@@ -10,7 +11,9 @@ Methods (names are a public contract, DESIGN.md):
 * ``planner_with_ci`` — A* on the inflated costmap with the same parsed constraints,
   tracked by pure pursuit (:class:`lim2n.policies.planner.PlannerWithCI`).
 
-Every episode is scored against the test's ground truth.
+Every episode is scored against the test's ground truth. Episode ``k`` of a cell has seed
+``seed + k`` whatever the method, so all methods meet the same starts and walkers (the
+comparisons of :mod:`lim2n.bench.stats` pair them).
 """
 
 from __future__ import annotations
@@ -33,18 +36,24 @@ from lim2n.policies.registry import PolicyRef
 
 METHODS = ("lim2n", "rl_without_ci", "planner_with_ci")
 SIX_TESTS = ("1", "2", "3", "4", "5", "6")
+SUITE = ("apartment", "doorway_flat", "l_flat", "studio")
+"""The maps of the benchmark: the apartment (the paper's, and the one the policy trained on)
+and the held-out homes (``configs/maps/suite/heldout.yaml``)."""
 
 
 @dataclass(frozen=True)
 class EvalConfig:
     """What ``evaluate.py`` runs (``configs/eval/default.yaml``)."""
 
-    scenarios: tuple[str, ...] = ("static", "pedestrian")
+    scenarios: tuple[str, ...] = ("static", "pedestrian", "crowd")
+    maps: tuple[str, ...] = SUITE
+    """Maps with a built-in test set (:func:`lim2n.envs.scenarios.maps_with_tests`)."""
     methods: tuple[str, ...] = METHODS
     tests: tuple[str, ...] = SIX_TESTS
     extra_tests: tuple[str, ...] = ("follow", "guide")
-    """Tests reported beside the six (following and guiding)."""
-    episodes: int = 10
+    """Following and guiding: tests like the six, counted in every summary."""
+    episodes: int = 50
+    """Per cell (map, scenario, test, method); seeds ``seed`` .. ``seed + episodes - 1``."""
     seed: int = 0
     model: str = "models/sac_lim2n.zip"
     """The SAC policy of ``lim2n`` and ``rl_without_ci``."""
@@ -56,8 +65,9 @@ class EvalConfig:
     workers: int = 2
     """Parallel processes."""
     env: tuple[str, ...] = ()
-    """Dotted ``KEY=VALUE`` changes to the benchmark's env for every method, e.g.
-    ``pedestrians.orca_robot_margin=0`` (plain RVO2 walkers)."""
+    """Dotted ``KEY=VALUE`` changes to the benchmark's env for every method, after the
+    scenario's own, e.g. ``pedestrians.count=6`` (walkers in all, where a scenario has
+    walkers) or ``pedestrians.orca_robot_margin=0.3`` (polite ORCA walkers)."""
 
     def __post_init__(self) -> None:
         for m in self.methods:
@@ -67,7 +77,10 @@ class EvalConfig:
             raise ValueError(f"told must be 'parsed' or 'expected', got {self.told!r}")
         if self.episodes < 1 or self.workers < 1:
             raise ValueError("episodes and workers must be >= 1")
-        changed = EnvConfig().fixed_changes(apply_settings(EnvConfig(), self.env))
+        if not self.maps:
+            raise ValueError("maps: name at least one map")
+        rest = [s for s in self.env if s.partition("=")[0].strip() != "pedestrians.count"]
+        changed = EnvConfig().fixed_changes(apply_settings(EnvConfig(), rest))
         if changed:
             raise ValueError(
                 f"env settings may not change {', '.join(changed)}: those come from the "
@@ -125,49 +138,72 @@ def method_policy(method: str, model: str) -> PolicyRef:
 
 
 # -- workers ------------------------------------------------------------------------------
+_ENVS: dict[tuple[Any, ...], tuple[Any, dict[tuple[str, str], Any]]] = {}
+"""A worker's envs by test and policy, each with the policies that drive it by method."""
+
+
+def _episode_env(job: dict[str, Any], policy: PolicyRef) -> tuple[Any, Any]:
+    """The env of ``job``'s test and ``job``'s policy driving it, kept for the worker's next
+    episode of the same test (a policy is built per env: the planner reads the env)."""
+    key = (job["scenario"], job["map"], job["test"], tuple(job["env"]), policy.name)
+    if key not in _ENVS:
+        if len(_ENVS) >= 8:  # a worker walks through the tests in order: keep the recent
+            _ENVS.pop(next(iter(_ENVS)))[0].close()
+        trained = policy.env_config()
+        env_cfg = EnvConfig() if trained is None else policy_view(trained)
+        env = gym.make(
+            "lim2n/Benchmark-v0",
+            scenario=job["scenario"],
+            test=job["test"],
+            map=job["map"],
+            config=replace(env_cfg, max_steps=900),
+            settings=tuple(job["env"]),
+        )
+        _ENVS[key] = (env, {})
+    env, drivers = _ENVS[key]
+    who = (job["method"], job["model"])
+    if who not in drivers:
+        drivers[who] = policy.make(env)
+    return env, drivers[who]
+
+
 def _run(job: dict[str, Any]) -> dict[str, Any]:
     """One episode (in a worker process): returns its outcome and its trajectory."""
     import torch
 
     torch.set_num_threads(1)
-    policy = method_policy(job["method"], job["model"])
-    trained = policy.env_config()
-    env_cfg = EnvConfig() if trained is None else policy_view(trained)
-    env = gym.make(
-        "lim2n/Benchmark-v0",
-        scenario=job["scenario"],
-        test=job["test"],
-        config=replace(apply_settings(env_cfg, job["env"]), max_steps=900),
-    )
-    result = run_episode(env, policy.make(env), job["seed"], job["options"], trail=True)
+    env, act = _episode_env(job, method_policy(job["method"], job["model"]))
+    result = run_episode(env, act, job["seed"], job["options"], trail=True)
     result["trail"] = [[round(x, 3), round(y, 3)] for x, y in result["trail"]]
-    env.close()
-    return {**{k: job[k] for k in ("scenario", "method", "test", "episode")}, **result}
+    keys = ("map", "scenario", "method", "test", "episode")
+    return {**{k: job[k] for k in keys}, **result}
 
 
 # -- the run ------------------------------------------------------------------------------
 def jobs(cfg: EvalConfig) -> list[dict[str, Any]]:
     """Every episode of the run, with what its method is told (parsed once per test)."""
     out = []
-    for scenario in cfg.scenarios:
-        sc = Scenario.load(scenario)
-        for test_id in (*cfg.tests, *cfg.extra_tests):
-            test = sc.test(test_id)
-            for method in cfg.methods:
-                options = told_options(method, test, sc.map, cfg.told, cfg.parser)
-                for k in range(cfg.episodes):
-                    out.append(
-                        {
-                            "scenario": scenario,
-                            "method": method,
-                            "test": test.id,
-                            "episode": k,
-                            "seed": cfg.seed + k,
-                            "options": options,
-                            "model": cfg.model,
-                            "env": cfg.env,
-                        }
-                    )
+    for map_name in cfg.maps:
+        for scenario in cfg.scenarios:
+            sc = Scenario.load(scenario, map_name)
+            for test_id in (*cfg.tests, *cfg.extra_tests):
+                test = sc.test(test_id)
+                for method in cfg.methods:
+                    options = told_options(method, test, sc.map, cfg.told, cfg.parser)
+                    for k in range(cfg.episodes):
+                        out.append(
+                            {
+                                "map": sc.map,
+                                "scenario": scenario,
+                                "method": method,
+                                "test": test.id,
+                                "episode": k,
+                                "seed": cfg.seed + k,
+                                "options": options,
+                                "model": cfg.model,
+                                "env": cfg.env,
+                            }
+                        )
     return out
 
 
@@ -192,8 +228,10 @@ def run_benchmark(cfg: EvalConfig, progress: bool = True) -> list[dict[str, Any]
     bar(0, close=True)
     key = {m: i for i, m in enumerate(METHODS)}
     order = {s: i for i, s in enumerate(cfg.scenarios)}
+    maps = {m: i for i, m in enumerate(cfg.maps)}
     results.sort(
         key=lambda r: (
+            maps.get(r["map"], len(maps)),
             order[r["scenario"]],
             key[r["method"]],
             order_of_test(r["test"]),
@@ -223,4 +261,12 @@ def order_of_test(t: str) -> tuple[int, str]:
     return (int(t), "") if t.isdigit() else (99, t)
 
 
-__all__ = ["METHODS", "SIX_TESTS", "EvalConfig", "jobs", "run_benchmark", "told_options"]
+__all__ = [
+    "METHODS",
+    "SIX_TESTS",
+    "SUITE",
+    "EvalConfig",
+    "jobs",
+    "run_benchmark",
+    "told_options",
+]

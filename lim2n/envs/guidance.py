@@ -20,6 +20,7 @@ of a wall or a constraint cost more, which keeps paths in the middle of gaps.
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
@@ -266,3 +267,81 @@ class Guidance:
         else:
             r, c = _descend(self.dist, r, c, steps)
         return np.array([self.origin[0] + (c + 0.5) * self.cell, self._top - (r + 0.5) * self.cell])
+
+
+def shortest_length(
+    world: World,
+    points: Sequence[FloatArray],
+    blocked: Sequence[Any] = (),
+    robot_radius: float = 0.2,
+    radii: Sequence[float] = (),
+    end_radius: float = 0.0,
+) -> float:
+    """Length in m of the shortest path through ``points`` in order on which the robot's
+    disc keeps clear of the walls, the clutter and the ``blocked`` regions (constraints): the
+    reference of SPL. An inner point with a radius in ``radii`` (a point to pass within that
+    distance) is passed at the best of its centre and eight points on a ring at 0.9 of its
+    radius. Paths are found 8-connected on the guidance grid (0.1 m), then pulled taut along
+    lines of sight; a point inside a wall or a region counts from the nearest free cell. The
+    last leg ends ``end_radius`` short of the last point (the goal tolerance). inf where a
+    leg is cut off."""
+    g = Guidance.for_world(world, blocked, robot_radius)
+    # Unit cost wherever the disc fits: a length, not a preference for the middle of gaps.
+    g.cost = np.ascontiguousarray(np.where(g.gap >= robot_radius, 1.0, np.inf))
+    pts = [np.asarray(p, dtype=np.float64) for p in points]
+    for k in range(1, len(pts) - 1):
+        r = float(radii[k]) if k < len(radii) else 0.0
+        if r > 0:
+            pts[k] = _best_pass(g, pts[k - 1], pts[k], pts[k + 1], 0.9 * r)
+    total, hop = 0.0, 0.0
+    for a, b in itertools.pairwise(pts):
+        leg, hop = _taut_leg(g, a, b)
+        if not math.isfinite(leg):
+            return math.inf
+        total += leg
+    return total - min(end_radius, hop)
+
+
+def _grid_distance(g: Guidance, xy: FloatArray) -> float:
+    """Grid path length in m from ``xy`` (its nearest free cell) to ``g``'s target."""
+    r, c = nearest_finite(g.cost, g._clamp(g.to_cell(xy)))
+    return float(g.dist[r, c]) * g.cell
+
+
+def _best_pass(
+    g: Guidance, prev: FloatArray, centre: FloatArray, nxt: FloatArray, ring: float
+) -> FloatArray:
+    """The point of ``centre``'s disc (the centre or one of 8 on the ``ring``) where the
+    robot fits that makes prev -> point -> nxt shortest on the grid."""
+    angles = np.linspace(0.0, 2 * math.pi, 8, endpoint=False)
+    candidates = [centre, *(centre + ring * np.array([math.cos(a), math.sin(a)]) for a in angles)]
+    fits = [q for q in candidates if math.isfinite(g.cost[g._clamp(g.to_cell(q))])] or [centre]
+    g.set_target(prev)
+    back = [_grid_distance(g, q) for q in fits]
+    g.set_target(nxt)
+    ahead = [_grid_distance(g, q) for q in fits]
+    return fits[int(np.argmin(np.add(back, ahead)))]
+
+
+def _taut_leg(g: Guidance, a: FloatArray, b: FloatArray) -> tuple[float, float]:
+    """Length in m of the grid path from ``a`` to ``b`` pulled taut (hops to the furthest
+    point down the field the disc can drive straight to, so the length is that of straight
+    legs, not of grid steps), and the length of its last straight hop."""
+    g.set_target(b)
+    r, c = nearest_finite(g.cost, g._clamp(g.to_cell(a)))
+    if not math.isfinite(g.dist[r, c]):
+        return math.inf, 0.0
+    p = np.array([g.origin[0] + (c + 0.5) * g.cell, g._top - (r + 0.5) * g.cell])
+    total = float(np.hypot(*(p - a)))
+    hop = total  # the last straight hop so far
+    for _ in range(10_000):
+        if g.distance(p) <= g.cell or math.dist(p, b) <= g.cell:
+            break
+        q = g.lookahead(p, 2.0, line_of_sight=True)
+        if np.allclose(q, p):
+            break
+        hop = float(np.hypot(*(q - p)))
+        total += hop
+        p = q
+    tail = float(np.hypot(*(b - p)))
+    return total + tail, hop + tail

@@ -29,7 +29,7 @@ from lim2n.envs.constraints import (
     via_from,
 )
 from lim2n.envs.geometry import point_polygon_distance
-from lim2n.envs.guidance import Guidance
+from lim2n.envs.guidance import Guidance, shortest_length
 from lim2n.envs.lidar import Lidar
 from lim2n.envs.merged_scan import RegionSet, merge_scan
 from lim2n.envs.observation import build_observation
@@ -572,6 +572,33 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             "potential_obstacle": 1.0 if outcome.touching_potential_obstacle else 0.0,
             "safety_zone": 1.0 if outcome.in_safety_zone else 0.0,
         }
+
+    def shortest_path_length(self) -> float | None:
+        """Length in m of the shortest path that does this episode's task as it is scored,
+        from where the robot is now (call it right after ``reset``): through the VIP (when
+        guiding), the points to pass (within their radius) and the goal (to within the goal
+        tolerance), clear of the walls, the clutter and the true hazards
+        (:func:`~lim2n.envs.guidance.shortest_length`). None when following (the VIP sets
+        the way) or when the goal cannot be reached."""
+        if self.mission.task == "follow":
+            return None
+        points, radii = [self.robot.position], [0.0]
+        if self.mission.task == "guide":
+            points.append(np.asarray(self.task.vip_position(), dtype=np.float64))
+            radii.append(0.0)
+        points += [np.asarray(v.xy, dtype=np.float64) for v in self.checkpoints]
+        radii += [v.radius for v in self.checkpoints]
+        points.append(np.asarray(self.goal, dtype=np.float64))
+        radii.append(0.0)
+        length = shortest_length(
+            self.world,
+            points,
+            self.hazards,
+            self.robot.radius,
+            radii,
+            end_radius=self.config.goal_tolerance,
+        )
+        return length if math.isfinite(length) else None
 
     def _extra_info(self, outcome: StepOutcome) -> dict[str, Any]:
         """More ``info`` keys (the same keys every step, and at reset)."""

@@ -6,7 +6,8 @@
 * guiding (``guide``): g^t is the VIP until the robot is near it, then the next via point
   or the end goal; when the robot–VIP distance grows past ``guide_far`` g^t switches back
   to the VIP, and forward again once near. The guided VIP walks after the robot while it is
-  within ``vip_follow_range`` and stands still when it falls further behind.
+  within ``vip_follow_range`` (or, while the robot leads, ``guide_far``) and stands still
+  when it falls further behind.
 
 A task mode reads the env through :class:`~lim2n.envs.state.TaskState` and steers the VIP
 through the crowd's ``steer`` and ``hold``, so the same modes run in the simulator and on
@@ -54,7 +55,8 @@ class TaskConfig:
     guide_far: float = num(2.5, gt=0, le=50.0, unit="m")
     """Robot–VIP distance over which the robot turns back for the VIP."""
     vip_follow_range: float = num(2.0, gt=0, le=50.0, unit="m")
-    """The guided VIP walks after the robot while it is this close, else it stops."""
+    """The guided VIP walks after the robot while it is this close (while the robot leads,
+    up to ``guide_far``), else it stops."""
     guide_arrival: float = num(1.5, gt=0, le=10.0, unit="m")
     """The guided VIP counts as arrived within this distance of the goal."""
 
@@ -247,7 +249,13 @@ class Guiding(TaskMode):
         crowd = self.env.crowd
         i = self.vip_slot
         d = self.vip_distance()
-        if self.config.follow_band[0] < d <= self.config.vip_follow_range:
+        # While the robot leads, the VIP keeps after it until the robot counts it as lost
+        # (guide_far): with vip_follow_range < guide_far alone, a robot waiting at the goal
+        # with the VIP between the two would wait for ever.
+        reach = self.config.vip_follow_range
+        if self.leading:
+            reach = max(reach, self.config.guide_far)
+        if self.config.follow_band[0] < d <= reach:
             # Walk to a spot behind the robot, not into it, whether or not pedestrians see
             # the robot.
             robot = self.env.robot.position

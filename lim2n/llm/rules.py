@@ -33,6 +33,8 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 from lim2n.llm import clarify
 from lim2n.llm.interpreter import MAX_MARGIN, ConstraintSpec, PlanSpec, Task
@@ -47,6 +49,19 @@ from lim2n.llm.words import (
     DETERMINERS,
     DIST_LINKS,
     DIST_RE,
+    DRAW_AUX,
+    DRAW_MARKS,
+    DRAW_NOUNS,
+    DRAW_PARTICLES,
+    DRAW_PLACE_NOUNS,
+    DRAW_RELATIVES,
+    DRAW_SUBJECTS,
+    DRAW_TAIL_ADVERBS,
+    DRAW_TAIL_OBJECTS,
+    DRAW_TAIL_PREPS,
+    DRAW_VERBS,
+    DRAW_WHAT,
+    DRAWING_WORD_RE,
     FRACTIONS,
     MALFORMED_RE,
     MARKER_FILLERS,
@@ -78,6 +93,9 @@ from lim2n.llm.words import (
     TokKind,
     Verb,
 )
+
+if TYPE_CHECKING:
+    from lim2n.envs.static_map import StaticMap
 
 WIDE_MARGIN = 0.6
 """Margin in m for "keep well away from", "a safe distance", "a wide berth"."""
@@ -226,6 +244,9 @@ class _State:
     """(words, person) for the explanation."""
     task_words: list[str] = field(default_factory=list)
     goal_mention: Mention | None = None
+    drawings: list[str] = field(default_factory=list)
+    """The words of each reference to the user's drawing in a keep-away role ("avoid the
+    area I circled"): no constraint of the text, the sketch's loops say where."""
 
 
 @dataclass
@@ -262,6 +283,9 @@ class _Scan:
     new_sentence: bool = False
     """The clause opens a sentence after the first: a mention with no cue before it is a
     thing talked about ("Someone left a rug on the floor"), not the next destination."""
+    drawing_words: bool = False
+    """The clause has a word of a drawing reference ("circled", "sketch"), so it may have
+    one."""
 
 
 class RulesBackend:
@@ -291,7 +315,14 @@ class RulesBackend:
             words = f"{m.cue} {m.text}".strip() + (")" if m.cue.endswith("(=") else "")
             margin = m.margin if m.role == "avoid" else None
             out.append(RoleEvidence(role, words, name, margin))
+        for words in st.drawings:
+            out.append(RoleEvidence("avoid", f"{words} (= the drawing)", None))
         return out
+
+    def refers_to_drawing(self, text: str) -> bool:
+        """Whether ``text`` keeps away from something the user drew ("avoid the area I
+        circled"): the parse gives that no constraint, the sketch has to."""
+        return bool(self._read(text)[1].drawings)
 
     def _read(self, text: str) -> tuple[PlanSpec, _State]:
         toks = self._tokens(normalise(text))
@@ -417,6 +448,9 @@ class RulesBackend:
         toks = clause.toks
         scan = _Scan(clause, first_dist=next((t.value for t in toks if t.kind == "dist"), None))
         scan.new_sentence = new_sentence
+        scan.drawing_words = any(
+            t.kind == "word" and (t.text in DRAW_VERBS or t.text in DRAW_NOUNS) for t in toks
+        )
         st.said += [t.value for t in toks if t.kind == "dist"]
         i = 0
         while i < len(toks):
@@ -520,6 +554,9 @@ class RulesBackend:
     def _word(self, toks: list[Tok], i: int, scan: _Scan, st: _State) -> int:
         """A word: a cue phrase starting here, or a word that may name a person or thing."""
         w = toks[i].text
+        drawn = self._drawing(toks, i, scan, st)
+        if drawn:
+            return drawn
         if w in SELF:
             return 1
         if w in SUBJECT_PRONOUNS and st.persons:
@@ -543,6 +580,26 @@ class RulesBackend:
             return size
         self._plain_word(toks, i, scan, st)
         return 1
+
+    def _drawing(self, toks: list[Tok], i: int, scan: _Scan, st: _State) -> int:
+        """A reference to the user's drawing at ``i`` (how many tokens it took, or 0). In a
+        keep-away role ("avoid the area I circled", "there is a spill I drew") it is no
+        mention and no unknown name: the sketch's loops give the constraint. After a map
+        object, "(that) I circled" only says how the user showed it: the object stays."""
+        if not scan.drawing_words:
+            return 0
+        if i > 0 and toks[i - 1].kind == "obj":
+            end = _drawn_clause(toks, i + (_word_at(toks, i) in DRAW_RELATIVES))
+            if end:
+                return end - i  # "the breakfast bar (that) I circled": the bar is named
+        size = _drawing_ref(toks, i)
+        if not size or _peek_role(scan, st) not in ("avoid", "topic"):
+            return 0
+        phrase = " ".join(t.raw or t.text for t in toks[i : i + size])
+        st.drawings.append(f"{scan.cue_text} {phrase}".strip())
+        st.last_thing = None  # "..., and do not touch it": the drawing, nothing of the map
+        scan.after_verb = None
+        return size
 
     @staticmethod
     def _set_role(scan: _Scan, role: Role, words: str) -> None:
@@ -830,6 +887,18 @@ class RulesBackend:
         )
 
 
+def _peek_role(scan: _Scan, st: _State) -> Role | None:
+    """The role the next mention would take (:meth:`RulesBackend._mention_role`, without
+    its side effects)."""
+    if scan.role is not None:
+        return scan.role
+    if scan.negated:
+        return "negdest"
+    if not scan.has_cue and st.prev_role:
+        return "topic" if scan.new_sentence else st.prev_role
+    return "goal"
+
+
 def _vip_id(value: float) -> int:
     """A VIP id as said; one too long to be any id is kept as a number that is not valid
     either, so the plan asks for a valid one."""
@@ -920,3 +989,108 @@ def _is_noun(w: str) -> bool:
 
 def _is_person_phrase(phrase: str) -> bool:
     return any(w in PERSON_NOUNS for w in phrase.split())
+
+
+# -- references to the user's drawing ------------------------------------------------------
+
+
+def refers_to_drawing(text: str, map_: StaticMap | SemanticMap | str | Path) -> bool:
+    """Whether ``text`` keeps away from something the user drew on ``map_`` ("avoid the
+    area I circled", "keep off my sketch"): a constraint only the sketch can place, so a
+    plan without a drawn loop has to ask for one (:func:`lim2n.plan.fuse`)."""
+    if not DRAWING_WORD_RE.search(text.lower()):
+        return False
+    return RulesBackend(SemanticMap.load(map_)).refers_to_drawing(text)
+
+
+def _drawing_ref(toks: list[Tok], i: int) -> int:
+    """How many tokens from ``i`` name something the user drew, or 0.
+
+    A noun phrase whose head is the drawing: any noun with a drawing verb in a relative
+    clause or as a participle ("the wet patch (that) I circled (on the map)", "the area
+    marked", "the circled area", "what I drew"), or a name of the drawing itself ("the
+    sketch", "my drawing", "the red circle"). A map object ends the phrase, so "the
+    breakfast bar I circled" is no drawing reference: the object is named, not drawn.
+    """
+    text = _word_at(toks, i)
+    det = text in DETERMINERS
+    j = i + 1 if det else i
+    if not det and text in DRAW_WHAT:
+        return max(_drawn_clause(toks, i + 1) - i, 0)
+    head = _word_at(toks, j)
+    if head in DRAW_VERBS and head != "drew":
+        # "the circled area", "the marked off spot"
+        k = j + 1 + (_word_at(toks, j + 1) in DRAW_PARTICLES)
+        end = _noun_run(toks, k)
+        return _drawing_tail(toks, end) - i if end > k else 0
+    if not det and not (_is_noun(head) or head in DRAW_PLACE_NOUNS):
+        return 0
+    end = _noun_run(toks, j)
+    if end == j:
+        return 0
+    k = end + (_word_at(toks, end) in DRAW_RELATIVES)
+    clause_end = _drawn_clause(toks, k)
+    if clause_end:
+        return clause_end - i  # "the area (that) I circled", "the spot marked on the map"
+    if det and _word_at(toks, end - 1) in DRAW_NOUNS:
+        return _drawing_tail(toks, end) - i  # "the sketch", "my drawing", "the red circle"
+    return 0
+
+
+def _drawn_clause(toks: list[Tok], k: int) -> int:
+    """Where "I (have just) circled (a loop round) (on the map)" starting at ``k`` ends, or
+    0. Without a subject the verb must be a participle ("the area marked on the map")."""
+    subject = _word_at(toks, k) in DRAW_SUBJECTS
+    m = k + subject
+    while _word_at(toks, m) in DRAW_AUX:
+        m += 1
+    verb = _word_at(toks, m)
+    if verb not in DRAW_VERBS or (not subject and verb == "drew"):
+        return 0
+    m += 1
+    # "the spot I drew a circle round": what was drawn, then where
+    n = m + (_word_at(toks, m) in DETERMINERS)
+    if _word_at(toks, n) in DRAW_NOUNS | DRAW_MARKS:
+        m = n + 1
+    m = _drawing_tail(toks, m)
+    if _word_at(toks, m) in DRAW_PARTICLES:
+        m = _drawing_tail(toks, m + 1)
+    return m
+
+
+def _drawing_tail(toks: list[Tok], k: int) -> int:
+    """Past what still belongs to the drawing after ``k``: "on the map", "in red", "earlier"."""
+    while True:
+        w = _word_at(toks, k)
+        if w in DRAW_TAIL_ADVERBS:
+            k += 1
+            continue
+        if w in DRAW_TAIL_PREPS:
+            n = k + 1 + (_word_at(toks, k + 1) in DETERMINERS)
+            if _word_at(toks, n) in DRAW_TAIL_OBJECTS:
+                k = n + 1
+                continue
+        return k
+
+
+def _noun_run(toks: list[Tok], k: int) -> int:
+    """The end of the words of a noun phrase from ``k`` (at most four): plain words, up to
+    a map object, a determiner, a preposition, who drew, or a cue ("the wet patch I ...";
+    the drawing nouns and "big", "safe" that are cues too do not end it)."""
+    end = k
+    while end < len(toks) and end - k < 4 and toks[end].kind == "word":
+        w = toks[end].text
+        if w in DETERMINERS or w in MODIFIERS or w in PICKUP_PREPS or w in DRAW_SUBJECTS:
+            break
+        if w in DRAW_RELATIVES or w in DRAW_VERBS or w in DRAW_AUX or w in SELF:
+            break
+        kinds = _cue_at(toks, end)[0]
+        if kinds and w not in DRAW_NOUNS and set(kinds) != {"wide"}:
+            break
+        end += 1
+    return end
+
+
+def _word_at(toks: list[Tok], i: int) -> str:
+    """The word at ``i``, or "" for anything else (or past the end)."""
+    return toks[i].text if 0 <= i < len(toks) and toks[i].kind == "word" else ""

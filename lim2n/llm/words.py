@@ -330,3 +330,53 @@ STOP = _folded({
     "past", "beside", "between", "about", "without", "within", "off", "out", "closely",
     "faithfully", "everywhere", "wherever", "sir", "madam", "them",
 })  # fmt: skip
+
+
+# -- references to the user's drawing --------------------------------------------------
+
+DRAW_VERBS = frozenset({
+    "circled", "encircled", "ringed", "looped", "lassoed", "drew", "drawn", "marked",
+    "sketched", "outlined", "highlighted", "scribbled", "traced", "shaded", "boxed",
+    "hatched", "doodled", "coloured", "colored",
+})  # fmt: skip
+"""What the user did on the map, as said of a thing: "the area I circled", "the circled
+area", "the spot marked on the map". All but "drew" are also participles."""
+DRAW_NOUNS = _folded({
+    "sketch", "drawing", "doodle", "scribble", "circle", "loop", "outline", "lasso",
+})  # fmt: skip
+"""Names of the drawing itself: "the sketch", "my drawing", "the red circle"."""
+DRAW_SUBJECTS = frozenset({"i", "you", "we"})
+"""Who drew: "the area I circled", "the spot you marked"."""
+DRAW_RELATIVES = frozenset({"that", "which"})
+"""Between the thing and who drew it: "the area that I circled"."""
+DRAW_WHAT = frozenset({"what", "whatever", "where", "wherever", "everything", "anything"})
+"""A drawing named by what was done: "avoid what I drew", "keep off where I marked"."""
+DRAW_AUX = frozenset({
+    "have", "ve", "had", "d", "has", "is", "was", "are", "were", "been", "just", "already",
+    "previously", "also",
+})  # fmt: skip
+"""Words between who drew and the verb: "the area I have just circled", "what is marked"."""
+DRAW_PARTICLES = frozenset({"out", "off", "up", "in", "over", "round", "around"})
+"""A particle of the drawing verb: "the area I marked off", "the bit I coloured in"."""
+DRAW_MARKS = _folded({"line", "ring", "border", "cross", "mark", "shape"})
+"""What was drawn round a thing, besides the drawing nouns: "the spot I drew a line round"."""
+DRAW_TAIL_PREPS = frozenset({"on", "in", "onto", "round", "around", "over", "with", "by"})
+DRAW_TAIL_OBJECTS = _folded({
+    "map", "screen", "plan", "sketch", "drawing", "picture", "it", "them", "red", "blue",
+    "green", "black", "pen", "finger", "hand", "me", "you",
+})  # fmt: skip
+"""After one of ``DRAW_TAIL_PREPS``, what still belongs to the drawing: "on the map",
+"round it", "in red", "by hand"."""
+DRAW_TAIL_ADVERBS = frozenset({"earlier", "just", "now", "already", "previously", "here"})
+"""After the verb: "the area I circled earlier", "what I drew just now"."""
+DRAW_PLACE_NOUNS = frozenset({
+    "area", "spot", "place", "zone", "region", "part", "bit", "corner", "edge", "side",
+    "thing", "stuff", "one",
+})  # fmt: skip
+"""Words of ``STOP`` that may still open a drawing reference with no determiner ("avoid
+area I circled")."""
+DRAWING_WORD_RE = re.compile(
+    r"\b(?:" + "|".join(sorted(DRAW_VERBS)) + r"|sketch(?:es)?|drawings?|doodles?|"
+    r"scribbles?|circles?|loops?|outlines?|lassos?)\b"
+)
+"""A word of a drawing reference somewhere in a text (a quick test before any parsing)."""

@@ -68,12 +68,28 @@ def load_sac(path: str | Path, **kwargs: Any) -> Any:
 
 
 def deterministic(model: Any) -> Policy:
-    """The deterministic actions of a loaded SB3 model."""
-    predict = model.predict
+    """The deterministic actions of a loaded SB3 model: what ``model.predict(obs,
+    deterministic=True)`` returns, without its per-call switch of every layer to eval mode
+    (a third of the time of a step of the benchmark). The policy is put in eval mode once;
+    a model that trains again switches it back itself."""
+    import torch
+    from gymnasium import spaces
+
+    policy = model.policy
+    space = policy.action_space
+    if not isinstance(space, spaces.Box) or not policy.squash_output:
+        predict = model.predict
+        return lambda obs: np.asarray(predict(obs, deterministic=True)[0])
+    policy.set_training_mode(False)
 
     def act(obs: Any) -> np.ndarray:
-        action, _ = predict(obs, deterministic=True)
-        return np.asarray(action)
+        if policy.training:  # trained again since: back to eval mode
+            policy.set_training_mode(False)
+        with torch.no_grad():
+            tensor, vectorized = policy.obs_to_tensor(obs)
+            out = policy._predict(tensor, deterministic=True)
+        action = policy.unscale_action(out.cpu().numpy().reshape((-1, *space.shape)))
+        return np.asarray(action if vectorized else action.squeeze(axis=0))
 
     return act
 

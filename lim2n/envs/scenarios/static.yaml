@@ -1,6 +1,6 @@
-# The paper's Static Scenario: the six tests on the fixed map, no moving people.
+# The paper's Static Scenario: every test of the map with no one walking but the test's own
+# person (the VIP of following and guiding).
 name: static
 map: apartment
-tests: tests.yaml
-episodes: 10
-pedestrians: []
+episodes: 50
+walkers: none
