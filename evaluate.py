@@ -15,7 +15,7 @@ import json
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 PROG = "evaluate.py"
 
@@ -82,6 +82,10 @@ def _main(argv: Sequence[str] | None) -> int:
     parser.add_argument("--told", choices=["parsed", "expected"], help="what the robot is told")
     parser.add_argument("--workers", type=_int_from(1, 256), help="parallel processes")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument(
+        "--report-only", action="store_true", help="run nothing: rewrite OUT's summary, "
+        "results.md and figures from OUT/episodes.json (e.g. after a change to the report)",
+    )  # fmt: skip
     parser.add_argument("--policy", help="instead: evaluate one policy on random Nav-v0 episodes")
     parser.add_argument(
         "--map", nargs="+", help="the benchmark's maps (built-in maps with a test set); with "
@@ -144,10 +148,13 @@ def _main(argv: Sequence[str] | None) -> int:
                 "env": tuple(args.env) or None,
             },
         )
-        results = run_benchmark(cfg, progress=not args.no_progress)
+        out = Path(args.out)
+        if args.report_only:
+            results = _episodes(out / "episodes.json")
+        else:
+            results = run_benchmark(cfg, progress=not args.no_progress)
     except (ValueError, OSError, ImportError) as exc:
         return _refuse(exc)
-    out = Path(args.out)
     summary = write_report(cfg, results, out)
     for scenario, methods in summary.items():
         if scenario == "per_map":
@@ -161,6 +168,20 @@ def _main(argv: Sequence[str] | None) -> int:
             )
     print(f"wrote {out / 'summary.json'}, {out / 'results.md'} and figures")
     return 0
+
+
+def _episodes(path: Path) -> list[dict[str, Any]]:
+    """The episodes of an earlier run (its ``episodes.json``)."""
+    if not path.is_file():
+        raise _Refused(f"--report-only: {path}: no such file; run the benchmark into that --out")
+    try:
+        # Not the 16 MiB guarded reader: a full run's episodes (with trails) are larger.
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise _Refused(f"--report-only: {path}: not JSON ({exc})") from None
+    if not isinstance(data, list) or not all(isinstance(r, dict) for r in data):
+        raise _Refused(f"--report-only: {path}: not a benchmark's episodes.json (a list)")
+    return data
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ def planner_config(**kw: object) -> EvalConfig:
         "episodes": 2,
         "told": "expected",
         "workers": 1,
+        "maps": ("apartment",),
     }
     base.update(kw)
     return EvalConfig(**base)  # type: ignore[arg-type]
@@ -42,8 +43,53 @@ def test_summary_follows_the_design_contract(tmp_path: Path) -> None:
             assert 0.0 <= block["per_test"][t][key] <= 1.0
     assert block["episodes"] == 4 and block["per_test"]["1"]["episodes"] == 2
     assert (tmp_path / "results.md").read_text().startswith("# Benchmark results")
-    for name in ("success_static.png", "trajectories_static_1.png", "trajectories_static_2.png"):
+    for key in RATES:
+        lo, hi = block[f"{key}_ci95"]
+        assert 0.0 <= lo <= block[key] <= hi <= 1.0
+    assert set(on_disk) == {"static", "per_map"}
+    assert on_disk["per_map"]["apartment"]["static"]["planner_with_ci"]["episodes"] == 4
+    assert block["paired"] == {}  # one method: nothing to pair with
+    for name in (
+        "success_static.png",
+        "success_apartment.png",
+        "gallery.png",
+        "trajectories_apartment_static_1.png",
+        "trajectories_apartment_static_2.png",
+    ):
         assert (tmp_path / name).stat().st_size > 1000
+
+
+def test_report_only_rewrites_the_report_from_the_episodes(tmp_path: Path) -> None:
+    cfg = planner_config(tests=("1",), episodes=1)
+    summary = write_report(cfg, run_benchmark(cfg, progress=False), tmp_path)
+    (tmp_path / "summary.json").unlink()
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "evaluate.py"), "--report-only", "--out", str(tmp_path),
+         "--scenario", "static", "--method", "planner_with_ci", "--tests", "1",
+         "--episodes", "1", "--map", "apartment"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((tmp_path / "summary.json").read_text()) == json.loads(json.dumps(summary))
+    missing = subprocess.run(
+        [sys.executable, str(ROOT / "evaluate.py"), "--report-only", "--out", str(tmp_path / "x")],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert missing.returncode == 2 and "episodes.json: no such file" in missing.stderr
+
+
+def test_methods_are_paired_on_the_same_episodes() -> None:
+    cfg = planner_config(
+        scenarios=("pedestrian",), methods=("lim2n", "planner_with_ci"), tests=("1",)
+    )
+    results = run_benchmark(cfg, progress=False)
+    starts = {}
+    for r in results:
+        starts.setdefault((r["seed"]), set()).add(tuple(r["trail"][0]))
+    assert all(len(s) == 1 for s in starts.values())  # every method started where the other did
+    summary = summarise_runs(results)
+    p = summary["pedestrian"]["lim2n"]["paired"]["planner_with_ci"]
+    assert p["pairs"] == 2 and 0.0 <= p["p_mcnemar"] <= 1.0
 
 
 def test_same_seeds_same_summary() -> None:

@@ -94,6 +94,7 @@ def test_evaluate_py_map_runs_the_policy_on_that_map() -> None:
 
 def test_evaluate_py_map_errors() -> None:
     proc = run_evaluate("--map", str(FLAT))
-    assert proc.returncode == 2 and "--map goes with --policy" in proc.stderr
+    assert proc.returncode == 2 and "has no benchmark tests" in proc.stderr
+    assert f"evaluate.py --policy POLICY --map {FLAT}" in proc.stderr
     proc = run_evaluate("--policy", "planner", "--map", "nope.yaml")
     assert proc.returncode == 2 and "nope.yaml" in proc.stderr

@@ -168,6 +168,7 @@ def report_lines(cfg: EvalConfig, summary: dict[str, Any]) -> list[str]:
                 )
     lines += ["", "### Success per test", ""]
     lines += _test_table([(sc, m, b) for sc, ms in scenarios.items() for m, b in ms.items()], tests)
+    lines += _paper_lines(summary)
     for map_name in maps:
         per = summary["per_map"][map_name]
         rows = [(sc, m, b) for sc, ms in per.items() for m, b in ms.items()]
@@ -189,6 +190,59 @@ _TABLE_RATES = (
     "collision_pedestrian",
     "timeout",
 )
+
+
+PAPER_TABLE_I = {
+    ("static", "lim2n"): (0.033, 0.225, 0.117),
+    ("static", "rl_without_ci"): (0.20, 0.75, 0.367),
+    ("static", "planner_with_ci"): (0.20, 0.175, 0.183),
+    ("pedestrian", "lim2n"): (0.267, 0.125, 0.233),
+    ("pedestrian", "rl_without_ci"): (0.367, 0.825, 0.45),
+    ("pedestrian", "planner_with_ci"): (0.433, 0.10, 0.383),
+}
+"""The paper's Table I (failure rates alpha, beta, gamma in its two simulated scenarios) by
+our scenario and method; its third method, manual control with constraint information,
+stands beside ``planner_with_ci``, which replaces it here."""
+
+
+def _paper_lines(summary: dict[str, Any]) -> list[str]:
+    """The paper's Table I beside ours: the apartment, the six tests."""
+    per = summary.get("per_map", {}).get("apartment")
+    if not per:
+        return []
+    out = [
+        "",
+        "## Against the paper's Table I (the apartment, the six tests)",
+        "",
+        "alpha, beta, gamma: share of the episodes of tests 1-6 that touched a potential "
+        "obstacle, entered a safety zone, or missed a point to pass (paper → here, with the "
+        "95% interval, resampled within each test). The paper's third method is manual "
+        "control with constraint information (MC w/ CI); `planner_with_ci` stands in for it.",
+        "",
+        "| scenario | method | alpha | beta | gamma | success |",
+        "|---|---|---|---|---|---|",
+    ]
+    for scenario, methods in per.items():
+        for method, block in methods.items():
+            six = {t: b for t, b in block["per_test"].items() if t.isdigit()}
+            if not six:
+                continue
+            paper = PAPER_TABLE_I.get((scenario, method))
+            cells = []
+            for i, key in enumerate(("alpha", "beta", "gamma", "success_rate")):
+                # The episodes' outcomes again, from each test's count: the pooled rate of
+                # the six tests and its interval, resampled within each test.
+                flags, tests = [], []
+                for t, b in six.items():
+                    k = round(b[key] * b["episodes"])
+                    flags += [1] * k + [0] * (b["episodes"] - k)
+                    tests += [t] * b["episodes"]
+                lo, hi = rate_ci(flags, tests)
+                was = f"{100 * paper[i]:.1f}% → " if paper and i < 3 else ""
+                here = sum(flags) / len(flags)
+                cells.append(f"{was}{100 * here:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}]")
+            out.append(f"| {scenario} | {method} | {' | '.join(cells)} |")
+    return out
 
 
 def _rate_table(rows: list[tuple[str, str, dict[str, Any]]]) -> list[str]:

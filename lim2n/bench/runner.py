@@ -29,7 +29,7 @@ import gymnasium as gym
 import lim2n  # noqa: F401  (registers the envs)
 from lim2n.config import ConfigError, apply_settings, load_config, with_overrides
 from lim2n.envs.config import EnvConfig
-from lim2n.envs.scenarios import BenchmarkTest, Scenario
+from lim2n.envs.scenarios import BenchmarkTest, Scenario, maps_with_tests
 from lim2n.metrics import run_episode
 from lim2n.plan import Plan, make_plan
 from lim2n.policies.registry import PolicyRef
@@ -79,6 +79,14 @@ class EvalConfig:
             raise ValueError("episodes and workers must be >= 1")
         if not self.maps:
             raise ValueError("maps: name at least one map")
+        known = maps_with_tests()
+        for m in self.maps:
+            if m not in known:
+                raise ValueError(
+                    f"map {m!r} has no benchmark tests; the benchmark runs on maps with a test "
+                    f"set ({', '.join(known)}). For random episodes on a map of your own: "
+                    f"evaluate.py --policy POLICY --map {m}"
+                )
         rest = [s for s in self.env if s.partition("=")[0].strip() != "pedestrians.count"]
         changed = EnvConfig().fixed_changes(apply_settings(EnvConfig(), rest))
         if changed:
