@@ -169,6 +169,7 @@ def report_lines(cfg: EvalConfig, summary: dict[str, Any]) -> list[str]:
     lines += ["", "### Success per test", ""]
     lines += _test_table([(sc, m, b) for sc, ms in scenarios.items() for m, b in ms.items()], tests)
     lines += _paper_lines(summary)
+    lines += _unseen_lines(summary)
     for map_name in maps:
         per = summary["per_map"][map_name]
         rows = [(sc, m, b) for sc, ms in per.items() for m, b in ms.items()]
@@ -241,6 +242,48 @@ def _paper_lines(summary: dict[str, Any]) -> list[str]:
                 was = f"{100 * paper[i]:.1f}% → " if paper and i < 3 else ""
                 here = sum(flags) / len(flags)
                 cells.append(f"{was}{100 * here:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}]")
+            out.append(f"| {scenario} | {method} | {' | '.join(cells)} |")
+    return out
+
+
+TRAINED_ON = "apartment"
+"""The one map the shipped policy was trained on; the rest of the suite it never saw."""
+
+
+def _unseen_lines(summary: dict[str, Any]) -> list[str]:
+    """Success on the training map against the maps the policy never saw, pooled."""
+    per = summary.get("per_map", {})
+    unseen = [m for m in per if m != TRAINED_ON]
+    if TRAINED_ON not in per or not unseen:
+        return []
+    out = [
+        "",
+        f"## The map it trained on against the maps it never saw ({', '.join(unseen)})",
+        "",
+        "All eight tests; pooled over the unseen maps, resampled within each map and test.",
+        "",
+        "| scenario | method | success, apartment | success, unseen | collision, apartment | "
+        "collision, unseen |",
+        "|---|---|---|---|---|---|",
+    ]
+    for scenario in per[TRAINED_ON]:
+        for method in per[TRAINED_ON][scenario]:
+            cells = []
+            for key in ("success_rate", "collision"):
+                for maps in ([TRAINED_ON], unseen):
+                    flags, strata = [], []
+                    for m in maps:
+                        block = per.get(m, {}).get(scenario, {}).get(method)
+                        for t, b in (block or {}).get("per_test", {}).items():
+                            k = round(b[key] * b["episodes"])
+                            flags += [1] * k + [0] * (b["episodes"] - k)
+                            strata += [(m, t)] * b["episodes"]
+                    if not flags:
+                        cells.append("—")
+                        continue
+                    lo, hi = rate_ci(flags, strata)
+                    rate = sum(flags) / len(flags)
+                    cells.append(f"{100 * rate:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]")
             out.append(f"| {scenario} | {method} | {' | '.join(cells)} |")
     return out
 

@@ -29,8 +29,9 @@ def rate_ci(
     resamples: int = RESAMPLES,
     seed: int = 0,
 ) -> list[float]:
-    """The 95% stratified bootstrap interval ``[lo, hi]`` of the mean of the 0/1 outcomes
-    ``successes``; ``cells`` (one key per outcome) are the strata, resampled within.
+    """The 95% stratified bootstrap interval ``[lo, hi]`` (to 4 decimals) of the mean of the
+    0/1 outcomes ``successes``; ``cells`` (one key per outcome) are the strata, resampled
+    within.
 
     Resampling n 0/1 outcomes with replacement draws their count of ones from
     Binomial(n, share), so each cell costs one binomial draw per resample."""
@@ -49,7 +50,7 @@ def rate_ci(
     for members in groups.values():
         totals += rng.binomial(len(members), float(x[members].mean()), resamples)
     lo, hi = np.quantile(totals / n, [(1 - LEVEL) / 2, (1 + LEVEL) / 2])
-    return [float(lo), float(hi)]
+    return [round(float(lo), 4), round(float(hi), 4)]
 
 
 def paired(
@@ -78,7 +79,7 @@ def paired(
     return {
         "pairs": n,
         "diff": float(d.mean()),
-        "diff_ci95": [float(lo), float(hi)],
+        "diff_ci95": [round(float(lo), 4), round(float(hi), 4)],
         "only_a": only_a,
         "only_b": only_b,
         "p_mcnemar": mcnemar_exact(only_a, only_b),
