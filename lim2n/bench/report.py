@@ -12,7 +12,7 @@ level ``paired`` (other method -> :func:`lim2n.bench.stats.paired` on the same e
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -231,17 +231,8 @@ def _paper_lines(summary: dict[str, Any]) -> list[str]:
             paper = PAPER_TABLE_I.get((scenario, method))
             cells = []
             for i, key in enumerate(("alpha", "beta", "gamma", "success_rate")):
-                # The episodes' outcomes again, from each test's count: the pooled rate of
-                # the six tests and its interval, resampled within each test.
-                flags, tests = [], []
-                for t, b in six.items():
-                    k = round(b[key] * b["episodes"])
-                    flags += [1] * k + [0] * (b["episodes"] - k)
-                    tests += [t] * b["episodes"]
-                lo, hi = rate_ci(flags, tests)
                 was = f"{100 * paper[i]:.1f}% → " if paper and i < 3 else ""
-                here = sum(flags) / len(flags)
-                cells.append(f"{was}{100 * here:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}]")
+                cells.append(was + _pooled([((t,), b) for t, b in six.items()], key, "%"))
             out.append(f"| {scenario} | {method} | {' | '.join(cells)} |")
     return out
 
@@ -271,63 +262,86 @@ def _unseen_lines(summary: dict[str, Any]) -> list[str]:
             cells = []
             for key in ("success_rate", "collision"):
                 for maps in ([TRAINED_ON], unseen):
-                    flags, strata = [], []
-                    for m in maps:
-                        block = per.get(m, {}).get(scenario, {}).get(method)
-                        for t, b in (block or {}).get("per_test", {}).items():
-                            k = round(b[key] * b["episodes"])
-                            flags += [1] * k + [0] * (b["episodes"] - k)
-                            strata += [(m, t)] * b["episodes"]
-                    if not flags:
-                        cells.append("—")
-                        continue
-                    lo, hi = rate_ci(flags, strata)
-                    rate = sum(flags) / len(flags)
-                    cells.append(f"{100 * rate:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]")
+                    blocks = [
+                        ((m, t), b)
+                        for m in maps
+                        for t, b in (per.get(m, {}).get(scenario, {}).get(method) or {})
+                        .get("per_test", {})
+                        .items()
+                    ]
+                    cells.append(_pooled(blocks, key))
             out.append(f"| {scenario} | {method} | {' | '.join(cells)} |")
     return out
 
 
+def _pooled(
+    blocks: Sequence[tuple[tuple[str, ...], dict[str, Any]]], key: str, unit: str = ""
+) -> str:
+    """The pooled rate ``key`` of per-test ``blocks`` (each with its stratum), with its 95%
+    interval resampled within the strata: the episodes' 0/1 outcomes are rebuilt from each
+    block's rate and episode count."""
+    flags: list[int] = []
+    strata: list[tuple[str, ...]] = []
+    for stratum, b in blocks:
+        k = round(b[key] * b["episodes"])
+        flags += [1] * k + [0] * (b["episodes"] - k)
+        strata += [stratum] * b["episodes"]
+    if not flags:
+        return "—"
+    lo, hi = rate_ci(flags, strata)
+    rate = sum(flags) / len(flags)  # as the blocks' rates are, so the tables print alike
+    return f"{100 * rate:.0f}{unit} [{100 * lo:.0f}, {100 * hi:.0f}]"
+
+
+def _md(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
+    """A Markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return lines + ["| " + " | ".join(row) + " |" for row in rows]
+
+
 def _rate_table(rows: list[tuple[str, str, dict[str, Any]]]) -> list[str]:
-    out = [
-        "| scenario | method | episodes | success | alpha | beta | gamma | collision | "
-        "with people | timeout |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for sc, m, b in rows:
-        cells = " | ".join(_rate(b, k) for k in _TABLE_RATES)
-        out.append(f"| {sc} | {m} | {b['episodes']} | {cells} |")
-    return out
+    header = ["scenario", "method", "episodes", "success", "alpha", "beta", "gamma"]
+    header += ["collision", "with people", "timeout"]
+    return _md(
+        header,
+        ([sc, m, str(b["episodes"]), *(_rate(b, k) for k in _TABLE_RATES)] for sc, m, b in rows),
+    )
 
 
 def _test_table(rows: list[tuple[str, str, dict[str, Any]]], tests: Iterable[str]) -> list[str]:
     tests = [t for t in tests if any(t in b["per_test"] for _, _, b in rows)]
-    out = [
-        "| scenario | method | " + " | ".join(tests) + " |",
-        "|---|---|" + "---|" * len(tests),
-    ]
-    for sc, m, b in rows:
-        cells = " | ".join(
-            _rate(b["per_test"][t], "success_rate") if t in b["per_test"] else "—" for t in tests
-        )
-        out.append(f"| {sc} | {m} | {cells} |")
-    return out
+    return _md(
+        ["scenario", "method", *tests],
+        (
+            [sc, m, *(_rate(b["per_test"][t], "success_rate") if t in b["per_test"] else "—"
+                      for t in tests)]
+            for sc, m, b in rows
+        ),
+    )  # fmt: skip
 
 
 def _metric_table(rows: list[tuple[str, str, dict[str, Any]]]) -> list[str]:
-    out = [
-        "| scenario | method | SPL | time to goal (s) | path (m) | min distance to people (m) |"
-        " in personal space (s) | jerk (m/s³) | follow band | guide lead |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for sc, m, b in rows:
-        out.append(
-            f"| {sc} | {m} | {_num(b['spl'], 2)} | {_num(b['time_to_goal_s'])} | "
-            f"{_num(b['path_length_m'])} | {_num(b['min_pedestrian_distance'], 2)} | "
-            f"{_num(b['personal_space_s'])} | {_num(b['jerk'], 1)} | "
-            f"{_share(b['follow_band_fraction'])} | {_share(b['guide_lead_fraction'])} |"
-        )
-    return out
+    header = ["scenario", "method", "SPL", "time to goal (s)", "path (m)"]
+    header += ["min distance to people (m)", "in personal space (s)", "jerk (m/s³)"]
+    header += ["follow band", "guide lead"]
+    return _md(
+        header,
+        (
+            [
+                sc,
+                m,
+                _num(b["spl"], 2),
+                _num(b["time_to_goal_s"]),
+                _num(b["path_length_m"]),
+                _num(b["min_pedestrian_distance"], 2),
+                _num(b["personal_space_s"]),
+                _num(b["jerk"], 1),
+                _share(b["follow_band_fraction"]),
+                _share(b["guide_lead_fraction"]),
+            ]
+            for sc, m, b in rows
+        ),
+    )
 
 
 def _rate(block: dict[str, Any], key: str) -> str:
