@@ -195,3 +195,27 @@ def test_shortest_path_is_a_fair_reference_for_spl() -> None:
     follow = gym.make("lim2n/Benchmark-v0", scenario="static", test="follow")
     follow.reset(seed=0)
     assert follow.unwrapped.shortest_path_length() is None
+
+
+def test_bad_test_sets_and_scenarios_are_clear(tmp_path: Path) -> None:
+    one = "{id: 1, start: [1, 1, 0], expected: {task: goto, goal: {xy: [2, 2]}}"
+    cases = [
+        (f"walkers: [{{id: 3}}]\ntests: [{one}}}]\n", r"walkers\[0\]: expected a person"),
+        (f"tests: [{one}, start_region: [[0, 0], [1, 1]]}}]\n", "start_region: expected a polygon"),
+        (f"tests: [{one}, start_spread: wide}}]\n", "start_spread: expected a number"),
+        ("map: apartment\n", "expected a list of tests"),
+    ]
+    for body, match in cases:
+        (tmp_path / "tests.yaml").write_text(body)
+        (tmp_path / "s.yaml").write_text("name: s\n")
+        with pytest.raises(ConfigError, match=match):
+            Scenario.load(tmp_path / "s.yaml")
+    (tmp_path / "tests.yaml").write_text(f"tests: [{one}}}]\n")
+    for line, match in (
+        ("walkers: some", "walkers: expected none or scripted"),
+        ("env: [lidar.num_beams=90, 3]", "env: expected a list of KEY=VALUE"),
+        ("vary: sometimes", "vary: expected true or false"),
+    ):
+        (tmp_path / "s.yaml").write_text(f"name: s\n{line}\n")
+        with pytest.raises(ConfigError, match=match):
+            Scenario.load(tmp_path / "s.yaml")

@@ -15,7 +15,11 @@ No model, no network, deterministic. It reads language rather than matching sent
    the pick-up place of the person ("from", "out of", "meet Taylor at", "who is at"),
    never a stop of the route; "then" after a via point is the next via point of that leg;
    "there is a spill" (or a new sentence naming a thing without a cue) is a thing to keep
-   off unless a later "it" gives it another role ("..., avoid it").
+   off unless a later "it" gives it another role ("..., avoid it"); "on your way to X"
+   makes X the trip's end (what else is visited comes before it, and a negation before it
+   ends there); "give X a wide berth (of 50 cm)" keeps away from X; a room before a final
+   "stop at X" is passed on the way to X; a distance that names its object ("within 40 cm
+   of the table") is no margin of an object said before it.
 5. *Task*: follow / guide / goto from the verbs and whether a person is named.
 
 :meth:`RulesBackend.explain` lists which words gave which role (``lim2n parse --explain``).
@@ -42,6 +46,8 @@ from lim2n.llm.semantic_map import Match, SemanticMap, singular
 from lim2n.llm.words import (
     BARE_DIST_RE,
     BARE_FROM_RE,
+    BERTH_FILLERS,
+    BERTH_NOUNS,
     CLAUSE_BREAKS,
     CONTRACTIONS_RE,
     CUE_MAX,
@@ -62,7 +68,9 @@ from lim2n.llm.words import (
     DRAW_VERBS,
     DRAW_WHAT,
     DRAWING_WORD_RE,
+    FINAL_STOPS,
     FRACTIONS,
+    GIVE_VERBS,
     MALFORMED_RE,
     MARKER_FILLERS,
     MINUS_RE,
@@ -87,6 +95,9 @@ from lim2n.llm.words import (
     TOKEN_RE,
     UNITS,
     VIP_RE,
+    WAY_CUES,
+    WAY_TO,
+    WIDE_BERTH,
     CueKind,
     PersonVerb,
     Role,
@@ -200,6 +211,8 @@ class Mention:
     """Position in the route (textual order, with "X via Y" putting Y before X)."""
     cue: str = ""
     """The words that gave the role (for :meth:`RulesBackend.explain`)."""
+    final: bool = False
+    """The goal of "on your way to X": the trip's end, whatever else is visited."""
 
 
 @dataclass(frozen=True)
@@ -255,7 +268,17 @@ class _Scan:
 
     clause: Clause
     first_dist: float | None
-    """The clause's first distance: the margin of mentions that have none of their own."""
+    """The clause's first distance: what the next clause's mentions may inherit."""
+    back_dist: float | None = None
+    """The clause's first distance that does not name its own object ("40 cm from the
+    table" does): the margin of mentions before any distance ("avoid the sofa by 40 cm")."""
+    way_goal: bool = False
+    """ "on your way to": the next destination is the trip's end."""
+    skip: tuple[int, int] = (0, 0)
+    """Token range of a "give X a wide berth" phrase already read (only "wide" counts)."""
+    referred: list[Mention] = field(default_factory=list)
+    """Things said to be there that an "it" of this clause gave their role ("there is a
+    box, keep well away from it"): a wide margin of the clause is theirs too."""
     role: Role | None = None
     """The role the cues so far give the next mention."""
     negated: bool = False
@@ -370,6 +393,9 @@ class RulesBackend:
                     found = True
                     break
                 match = smap.lookup(key)
+                if match is not None and smap.correct(key[0]) and _cue_at(raw, i)[0]:
+                    # "closer than" is a cue, not a misspelt "closet"
+                    match = None
                 if match is None and size == 1 and i + 1 < n and raw[i + 1].kind == "word":
                     # "book shelf" for "bookshelf", "arm chair" for "armchair"
                     joined = smap.lookup((key[0] + raw[i + 1].text,))
@@ -447,6 +473,10 @@ class RulesBackend:
         """Give each mention of one clause its role, margin and order marks."""
         toks = clause.toks
         scan = _Scan(clause, first_dist=next((t.value for t in toks if t.kind == "dist"), None))
+        scan.back_dist = next(
+            (t.value for k, t in enumerate(toks) if t.kind == "dist" and not _names_own(toks, k)),
+            None,
+        )
         scan.new_sentence = new_sentence
         scan.drawing_words = any(
             t.kind == "word" and (t.text in DRAW_VERBS or t.text in DRAW_NOUNS) for t in toks
@@ -514,6 +544,8 @@ class RulesBackend:
         )
         st.last_thing = m
         m.seq = st.seq = st.seq + 1.0
+        if role == "goal" and scan.way_goal:
+            m.final, scan.way_goal = True, False
         if scan.inherited and scan.goal_here is None:
             scan.goal_here = st.carry_goal  # "..., via X and Y": Y is on the same leg
         if role in ("via", "soft_via") and scan.goal_here is not None:
@@ -538,7 +570,7 @@ class RulesBackend:
     def _mention_role(self, scan: _Scan, st: _State) -> tuple[Role, float | None]:
         """Role and margin of the next mention; without a cue it continues the previous
         clause ("go to the fridge, the sofa") or is a destination."""
-        margin = scan.dist if scan.dist is not None else scan.first_dist
+        margin = scan.dist if scan.dist is not None else scan.back_dist
         if scan.role is not None:
             return scan.role, margin
         if scan.negated:
@@ -562,6 +594,13 @@ class RulesBackend:
         if w in SUBJECT_PRONOUNS and st.persons:
             scan.after_person = True  # "he is sitting at the desk": where the person is
             return 1
+        if scan.skip[0] <= i < scan.skip[1]:
+            scan.wide = scan.wide or w in WIDE_BERTH  # "... a wide berth": read at "give"
+            return 1
+        if w in GIVE_VERBS:
+            given = self._give(toks, i, scan)
+            if given:
+                return given
         kinds, size = _cue_at(toks, i)
         if scan.after_person and i < scan.person_end:
             return 1  # a word of the person phrase itself
@@ -575,10 +614,54 @@ class RulesBackend:
             if w in PICKUP_FILLERS and "pickup" not in kinds:
                 return 1
             scan.after_person = "pickup" in kinds
+        if "first" in kinds and tuple(t.text for t in toks[i : i + size]) in WAY_CUES:
+            to = next((len(w) for w in WAY_TO if _words_at(toks, i + size, w)), 0)
+            if to:
+                # "on your way to the daybed": the daybed is where the trip ends, and
+                # what the rest of the instruction visits comes before it. A negation
+                # before ends here ("do not get closer than 40 cm to the table on the
+                # way to the fridge").
+                words = " ".join(t.raw or t.text for t in toks[i : i + size + to])
+                self._set_role(scan, "goal", words)
+                scan.negated = False
+                scan.way_goal = True
+                scan.after_verb = None
+                return size + to
         if kinds:
             self._cue(kinds, toks, i, i + size, scan, st)
             return size
         self._plain_word(toks, i, scan, st)
+        return 1
+
+    def _give(self, toks: list[Tok], i: int, scan: _Scan) -> int:
+        """ "give the plant a wide berth (of half a metre)", "give it 40 cm", "leave the lamp
+        plenty of room", "give a wide berth to the plant": the thing is to be kept away
+        from, with a wide margin when "wide", "plenty" ... say so and no distance is given.
+        How many tokens it took (the verb, or up to "to"), or 0 for any other "give"."""
+        j = _berth_end(toks, i + 1)
+        if j and _word_at(toks, j) in ("to", "from"):
+            # "give a wide berth (of 50 cm) to the plant"
+            for t in toks[i + 1 : j]:
+                scan.wide = scan.wide or (t.kind == "word" and t.text in WIDE_BERTH)
+                if t.kind == "dist" and scan.dist is None:
+                    scan.dist = t.value
+            self._set_role(scan, "avoid", " ".join(t.raw or t.text for t in toks[i : j + 1]))
+            return j + 1 - i
+        k = i + 1
+        while _word_at(toks, k) in DETERMINERS:
+            k += 1
+        if (
+            k >= len(toks)
+            or toks[k].kind not in ("obj", "word")
+            or not (toks[k].kind == "obj" or toks[k].text in THING_PRONOUNS)
+        ):
+            return 0
+        if not (k + 1 < len(toks) and toks[k + 1].kind == "dist"):  # "give the table 40 cm"
+            end = _berth_end(toks, k + 1)
+            if not end:
+                return 0
+            scan.skip = (k + 1, end)
+        self._set_role(scan, "avoid", toks[i].raw or toks[i].text)
         return 1
 
     def _drawing(self, toks: list[Tok], i: int, scan: _Scan, st: _State) -> int:
@@ -720,11 +803,14 @@ class RulesBackend:
         cue = f"{scan.cue_text} {word} (=".strip()
         if ref.role == "topic" and role not in _NOT_INHERITED:
             ref.role, ref.margin, ref.cue = role, margin, cue
+            scan.referred.append(ref)
             st.seq += 1.0
             ref.seq = st.seq
             return
         m = Mention(ref.match, ref.text, role, margin, False, False, cue=cue)
         m.seq = st.seq = st.seq + 1.0
+        if role == "goal" and scan.way_goal:
+            m.final, scan.way_goal = True, False
         if role == "goal":
             scan.goal_here = m
         scan.mine.append(m)
@@ -732,7 +818,7 @@ class RulesBackend:
     def _end_clause(self, scan: _Scan, st: _State) -> None:
         """Hand the clause's mentions, and what the next clause may inherit, to ``st``."""
         if scan.wide:
-            for m in scan.mine:
+            for m in scan.mine + scan.referred:
                 if m.role == "avoid" and m.margin is None:
                     m.margin = WIDE_MARGIN
         st.mentions += scan.mine
@@ -854,7 +940,14 @@ class RulesBackend:
         goal: str | None = None
         via_ms = list(dests)
         goal_cands = [m for m in goal_ms if not m.first]
-        if goal_cands:
+        finals = [m for m in goal_ms if m.final]
+        if finals:
+            # "on your way to the daybed, stop by the ottoman": every other stop is before it
+            gm = finals[-1]
+            goal = gm.match.objects[0]
+            via_ms = [m for m in dests if m is not gm and m.match.objects[0] != goal]
+            st.goal_mention = gm
+        elif goal_cands:
             gm = goal_cands[-1]
             goal = gm.match.objects[0]
             via_ms.remove(gm)
@@ -867,6 +960,28 @@ class RulesBackend:
             goal = gm.match.objects[0]
             via_ms.remove(gm)
             st.goal_mention = gm
+        last = dests[-1] if dests else None
+        gm_ = st.goal_mention
+        if (
+            not finals
+            and goal is not None
+            and gm_ is not None
+            and last is not None
+            and last is not gm_
+            and last.seq > gm_.seq
+            and last.role == "soft_via"
+            and not last.first
+            and last.cue in FINAL_STOPS
+            and smap.is_region(goal)
+            and not smap.is_region(last.match.objects[0])
+        ):
+            # "head into the bedroom and stop at the wardrobe": the room is on the way,
+            # the trip stops at the wardrobe
+            via_ms.remove(last)
+            via_ms.append(gm_)
+            via_ms.sort(key=lambda m: m.seq)
+            goal = last.match.objects[0]
+            st.goal_mention = last
         via_ms.sort(key=lambda m: not m.first)  # stable: "first" ones lead, order kept
         via = [m.match.objects[0] for m in via_ms]
         constraints = [
@@ -944,6 +1059,39 @@ def _locative(toks: list[Tok], i: int, scan: _Scan) -> bool:
     while j >= 0 and toks[j].kind == "word" and toks[j].text in DETERMINERS:
         j -= 1
     return j >= 0 and toks[j].kind == "word" and toks[j].text in MODIFIERS | PICKUP_PREPS
+
+
+def _names_own(toks: list[Tok], k: int) -> bool:
+    """Whether the distance at ``k`` names its own object ("within 40 cm of the table",
+    "1 m away from the sofa"), so it is no margin of an object said before it ("without
+    touching the mat or coming within 40 cm of the table": the mat keeps its own)."""
+    j = k + 1
+    if _word_at(toks, j) not in DIST_LINKS and _word_at(toks, j) != "away":
+        return False
+    while _word_at(toks, j) in DIST_LINKS or _word_at(toks, j) in ("away", "clear"):
+        j += 1
+    while _word_at(toks, j) in DETERMINERS:
+        j += 1
+    return j < len(toks) and toks[j].kind == "obj"
+
+
+def _berth_end(toks: list[Tok], k: int) -> int:
+    """Where "a wide berth (of 50 cm)", "plenty of room", "some space" starting at ``k``
+    ends, or 0 when no such phrase starts there."""
+    j = k
+    while j < len(toks) and j - k < 5 and _word_at(toks, j) in BERTH_FILLERS:
+        j += 1
+    if _word_at(toks, j) not in BERTH_NOUNS:
+        return 0
+    j += 1
+    if _word_at(toks, j) == "of" and j + 1 < len(toks) and toks[j + 1].kind == "dist":
+        j += 2  # "a wide berth of half a metre"
+    return j
+
+
+def _words_at(toks: list[Tok], i: int, words: tuple[str, ...]) -> bool:
+    """Whether the words at ``i`` are ``words``."""
+    return all(_word_at(toks, i + n) == w for n, w in enumerate(words))
 
 
 def _after_distance(toks: list[Tok], i: int) -> bool:

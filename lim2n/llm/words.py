@@ -182,6 +182,7 @@ CUES: dict[CueKind, list[str]] = {
         "first", "firstly", "before that", "beforehand", "first of all", "to begin with",
         "to start", "start by", "start at", "on the way", "on your way", "along the way",
         "en route", "on the route", "prior to that", "on the way there", "on your way there",
+        "on my way", "on our way", "on its way", "on the way back", "on your way back",
     ],
     "via": [
         "via", "passing by", "passing", "pass by", "pass", "past", "by way of", "going by",
@@ -290,6 +291,34 @@ NOT_A_PERSON = frozenset({
     "going", "moving", "lower", "higher", "faster", "slower",
 })  # fmt: skip
 """Words after "get", "walk", "take" that are no name of a person ("get closer to")."""
+WAY_CUES = frozenset({
+    ("on", "the", "way"), ("on", "your", "way"), ("on", "my", "way"), ("on", "our", "way"),
+    ("on", "its", "way"), ("on", "the", "way", "back"), ("on", "your", "way", "back"),
+    ("along", "the", "way"), ("en", "route"), ("on", "the", "route"),
+})  # fmt: skip
+"""Cues of "first" that may name the trip's end: "on your way to the daybed, stop by the
+ottoman" (the daybed is the goal, the ottoman a stop before it)."""
+WAY_TO = (("to",), ("toward",), ("into",), ("back", "to"), ("over", "to"))
+"""After one of ``WAY_CUES``, the words that say the goal follows."""
+GIVE_VERBS = frozenset({"give", "giving", "gave", "leave", "leaving", "allow", "allowing"})
+"""Verbs of "give the plant a wide berth", "leave the lamp plenty of room"."""
+BERTH_NOUNS = frozenset({
+    "berth", "space", "room", "clearance", "margin", "distance", "buffer", "gap",
+})  # fmt: skip
+"""What is given to a thing to keep away from it: "a wide berth", "some space"."""
+BERTH_FILLERS = frozenset({
+    "a", "an", "some", "plenty", "lot", "of", "enough", "more", "extra", "wide", "wider",
+    "widest", "big", "good", "safe", "generous", "large", "decent", "healthy", "at", "least",
+})  # fmt: skip
+"""Words between the verb or the thing and ``BERTH_NOUNS`` ("a good wide berth")."""
+WIDE_BERTH = frozenset({
+    "plenty", "lot", "extra", "wide", "wider", "widest", "big", "good", "safe", "generous",
+    "large", "decent", "healthy",
+})  # fmt: skip
+"""Of ``BERTH_FILLERS``, those that ask for a wide margin ("a wide berth", "plenty of room")."""
+FINAL_STOPS = frozenset({"stop at", "stop by", "stop off at", "stop"})
+"""Cues after which a place is where the trip stops, so a room named before it is only
+passed: "head into the bedroom and stop at the wardrobe" (not "stopping at", "visit")."""
 THING_PRONOUNS = frozenset({"it", "that", "this"})
 SUBJECT_PRONOUNS = frozenset({"he", "she", "they"})
 """A person named before, as the subject of a new clause ("he is at the desk")."""
