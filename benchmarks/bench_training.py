@@ -1,21 +1,31 @@
 """SAC training throughput on lim2n/Nav-v0 for several settings, side by side in one run.
 
 Run: ``python benchmarks/bench_training.py [--steps 1500]``. For each setting it trains
-SB3 SAC ([256, 256], batch 256, the configs/sac.yaml env) for ``--steps`` env steps after a
-short warm-up and prints env steps/s and gradient updates/s.
+SAC ([256, 256], batch 256, the configs/sac.yaml env) for ``--steps`` env steps after a
+short warm-up and prints env steps/s and gradient updates/s. ``algo`` is SB3's SAC (torch)
+or SBX's (``pip install sbx-rl``: the same algorithm and API in JAX; skipped when it is not
+installed). JAX is held to one CPU thread, as torch is with ``threads: 1``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from typing import Any
+
+# One XLA CPU thread for SBX (read when JAX starts), the like of torch.set_num_threads(1).
+os.environ.setdefault(
+    "XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+)
 
 import torch
 
 from lim2n.policies.sac import TrainConfig, make_vec_env
 
 SETTINGS: list[dict[str, Any]] = [
+    {"algo": "sbx", "n_envs": 1, "vec_env": "dummy", "threads": 1, "train_freq": 1},
+    {"algo": "sbx", "n_envs": 2, "vec_env": "dummy", "threads": 1, "train_freq": 1},
     {"n_envs": 1, "vec_env": "dummy", "threads": 1, "train_freq": 1},
     {"n_envs": 2, "vec_env": "dummy", "threads": 1, "train_freq": 1},
     {"n_envs": 2, "vec_env": "subproc", "threads": 1, "train_freq": 1},
@@ -24,9 +34,15 @@ SETTINGS: list[dict[str, Any]] = [
 ]
 
 
-def measure(setting: dict[str, Any], steps: int) -> tuple[float, float]:
-    """(env steps/s, gradient updates/s) of one setting."""
-    from stable_baselines3 import SAC
+def measure(setting: dict[str, Any], steps: int) -> tuple[float, float] | None:
+    """(env steps/s, gradient updates/s) of one setting; None when its library is missing."""
+    if setting.get("algo", "sb3") == "sbx":
+        try:
+            from sbx import SAC
+        except ImportError:
+            return None
+    else:
+        from stable_baselines3 import SAC
 
     torch.set_num_threads(setting["threads"])
     cfg = TrainConfig.load(
@@ -56,11 +72,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=1500)
     args = parser.parse_args()
-    head = ("n_envs", "vec_env", "threads", "train_freq", "env steps/s", "updates/s")
+    head = ("algo", "n_envs", "vec_env", "threads", "train_freq", "env steps/s", "updates/s")
     print("  ".join(f"{h:>11}" for h in head))
     for s in SETTINGS:
-        sps, ups = measure(s, args.steps)
-        row = (s["n_envs"], s["vec_env"], s["threads"], s["train_freq"])
+        row = (s.get("algo", "sb3"), s["n_envs"], s["vec_env"], s["threads"], s["train_freq"])
+        got = measure(s, args.steps)
+        if got is None:
+            print("  ".join(f"{v!s:>11}" for v in row) + "  (pip install sbx-rl)")
+            continue
+        sps, ups = got
         print("  ".join(f"{v!s:>11}" for v in row) + f"  {sps:11.1f}  {ups:11.1f}")
 
 
