@@ -1,5 +1,6 @@
 """Scenarios and ``lim2n/Benchmark-v0``: every file loads, every test resets and runs."""
 
+from dataclasses import replace
 from pathlib import Path
 
 import gymnasium as gym
@@ -127,17 +128,11 @@ def test_walkers_vary_with_the_seed_and_every_method_meets_the_same() -> None:
         policies.add(u.crowd.n_sfm)
     assert len(policies) > 1  # the walkers' policies are drawn per seed
     fixed = gym.make("lim2n/Benchmark-v0", scenario="pedestrian", test=1)
-    fixed.unwrapped.scenario = replace_vary(fixed.unwrapped.scenario)
+    fixed.unwrapped.scenario = replace(fixed.unwrapped.scenario, vary=False)
     fixed.reset(seed=1)
     c = fixed.unwrapped.crowd
     for pid, w in written.items():
         np.testing.assert_allclose(c.positions[c.index_of(pid)], w)
-
-
-def replace_vary(sc: Scenario) -> Scenario:
-    from dataclasses import replace
-
-    return replace(sc, vary=False)
 
 
 def test_crowd_brings_random_walkers_up_to_the_head_count() -> None:

@@ -29,7 +29,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from lim2n.bench.runner import METHODS, SUITE, order_of_test
+from lim2n.bench.runner import SUITE, order_of_method, order_of_test
 from lim2n.config import ConfigError
 
 COLOURS_BGR: dict[str, tuple[int, int, int]] = {
@@ -71,7 +71,7 @@ def figures(summary: dict[str, Any], results: list[dict[str, Any]], out: Path) -
             title = f"{scenario} scenario, all maps" if len(per_map) > 1 else f"{scenario}"
             _success_figure(plt, {scenario: methods}, title, out / f"success_{_safe(scenario)}.png")
     _trajectory_figures(results, out)
-    maps = _ordered_maps(per_map or {r.get("map") or _default_map() for r in results})
+    maps = _ordered_maps(per_map or {r["map"] for r in results})
     if maps:
         _gallery(plt, maps, out / "gallery.png")
 
@@ -90,12 +90,6 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", str(name)).strip("_") or "unnamed"
 
 
-def _default_map() -> str:
-    from lim2n.envs.scenarios import DEFAULT_MAP
-
-    return DEFAULT_MAP
-
-
 def _ordered_maps(maps: Iterable[str]) -> list[str]:
     """The benchmark's maps in :data:`SUITE`'s order, then any others by name."""
     maps = set(maps)
@@ -103,8 +97,7 @@ def _ordered_maps(maps: Iterable[str]) -> list[str]:
 
 
 def _ordered_methods(methods: Iterable[str]) -> list[str]:
-    methods = set(methods)
-    return [m for m in METHODS if m in methods] + sorted(methods - set(METHODS))
+    return sorted(set(methods), key=order_of_method)
 
 
 def _colour_bgr(method: str) -> tuple[int, int, int]:
@@ -242,7 +235,7 @@ def _trajectory_figures(results: list[dict[str, Any]], out: Path) -> None:
 
     groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
     for r in results:
-        key = (r.get("map") or _default_map(), r["scenario"], str(r["test"]))
+        key = (r["map"], r["scenario"], str(r["test"]))
         groups.setdefault(key, []).append(r)
     map_order = _ordered_maps(k[0] for k in groups)
     keys = sorted(groups, key=lambda k: (map_order.index(k[0]), k[1], order_of_test(k[2])))

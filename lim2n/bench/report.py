@@ -17,8 +17,9 @@ from pathlib import Path
 from typing import Any
 
 from lim2n.bench.figures import figures
-from lim2n.bench.runner import METHODS, EvalConfig, order_of_test
+from lim2n.bench.runner import EvalConfig, order_of_method, order_of_test
 from lim2n.bench.stats import paired, rate_ci
+from lim2n.envs.scenarios import DEFAULT_MAP
 from lim2n.metrics import MEAN_KEYS, summarise
 
 RATES = (
@@ -41,6 +42,7 @@ def summarise_runs(
     """``summary.json`` in DESIGN.md's contract (see the module docstring). ``tests``
     limits the tests the blocks cover (default: every test of ``results``; following and
     guiding count like the six)."""
+    results = with_maps(results)
     if tests is not None:
         keep = set(tests)
         results = [r for r in results if r["test"] in keep]
@@ -63,20 +65,22 @@ def summarise_runs(
     return out
 
 
+def with_maps(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``results`` with each episode's ``map``: episodes of a run before the map suite have
+    none, and were all on the default map."""
+    return [r if "map" in r else {**r, "map": DEFAULT_MAP} for r in results]
+
+
 def _groups(results: list[dict[str, Any]], key: str) -> dict[str, list[dict[str, Any]]]:
     out: dict[str, list[dict[str, Any]]] = {}
     for r in results:
-        out.setdefault(r.get(key, "apartment") if key == "map" else r[key], []).append(r)
+        out.setdefault(r[key], []).append(r)
     return out
 
 
 def _by_method(runs: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
     groups = _groups(runs, "method")
-    return {m: groups[m] for m in sorted(groups, key=_method_order)}
-
-
-def _method_order(m: str) -> tuple[int, str]:
-    return (METHODS.index(m), "") if m in METHODS else (len(METHODS), m)
+    return {m: groups[m] for m in sorted(groups, key=order_of_method)}
 
 
 def _block(runs: list[dict[str, Any]], strata: tuple[str, ...]) -> dict[str, Any]:
@@ -91,7 +95,7 @@ def _block(runs: list[dict[str, Any]], strata: tuple[str, ...]) -> dict[str, Any
 
 def _rates(runs: list[dict[str, Any]], strata: tuple[str, ...]) -> dict[str, Any]:
     s = summarise(runs)
-    cells = [tuple(r.get(k, "apartment") for k in strata) for r in runs]
+    cells = [tuple(r[k] for k in strata) for r in runs]
     out: dict[str, Any] = {}
     for rate in RATES:
         out[rate] = s[rate]
@@ -107,7 +111,7 @@ def _paired(runs: list[dict[str, Any]], a: str, b: str) -> dict[str, Any]:
     """Success of ``a`` against ``b`` on the episodes both ran (same map, test and seed)."""
 
     def key(r: dict[str, Any]) -> tuple[Any, ...]:
-        return (r.get("map", "apartment"), r["test"], r["seed"])
+        return (r["map"], r["test"], r["seed"])
 
     theirs = {key(r): r["success"] for r in runs if r["method"] == b}
     pairs = [(r["success"], theirs[key(r)]) for r in runs if r["method"] == a and key(r) in theirs]
@@ -118,6 +122,7 @@ def _paired(runs: list[dict[str, Any]], a: str, b: str) -> dict[str, Any]:
 def write_report(cfg: EvalConfig, results: list[dict[str, Any]], out: Path) -> dict[str, Any]:
     """Write ``summary.json``, ``episodes.json``, ``results.md`` and the figures to ``out``."""
     out.mkdir(parents=True, exist_ok=True)
+    results = with_maps(results)
     summary = summarise_runs(results)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (out / "episodes.json").write_text(json.dumps(results) + "\n")
@@ -237,7 +242,7 @@ def _paper_lines(summary: dict[str, Any]) -> list[str]:
     return out
 
 
-TRAINED_ON = "apartment"
+TRAINED_ON = DEFAULT_MAP
 """The one map the shipped policy was trained on; the rest of the suite it never saw."""
 
 

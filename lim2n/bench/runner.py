@@ -29,7 +29,7 @@ import gymnasium as gym
 import lim2n  # noqa: F401  (registers the envs)
 from lim2n.config import ConfigError, apply_settings, load_config, with_overrides
 from lim2n.envs.config import EnvConfig
-from lim2n.envs.scenarios import BenchmarkTest, Scenario, maps_with_tests
+from lim2n.envs.scenarios import BenchmarkTest, Scenario, head_count, maps_with_tests
 from lim2n.metrics import run_episode
 from lim2n.plan import Plan, make_plan
 from lim2n.policies.registry import PolicyRef
@@ -87,7 +87,8 @@ class EvalConfig:
                     f"set ({', '.join(known)}). For random episodes on a map of your own: "
                     f"evaluate.py --policy POLICY --map {m}"
                 )
-        rest = [s for s in self.env if s.partition("=")[0].strip() != "pedestrians.count"]
+        # The walkers' head count is the scenario's, not an env setting (BenchmarkEnv).
+        _, rest = head_count(self.env)
         changed = EnvConfig().fixed_changes(apply_settings(EnvConfig(), rest))
         if changed:
             raise ValueError(
@@ -234,14 +235,13 @@ def run_benchmark(cfg: EvalConfig, progress: bool = True) -> list[dict[str, Any]
                 results.append(res)
                 bar(1)
     bar(0, close=True)
-    key = {m: i for i, m in enumerate(METHODS)}
     order = {s: i for i, s in enumerate(cfg.scenarios)}
     maps = {m: i for i, m in enumerate(cfg.maps)}
     results.sort(
         key=lambda r: (
             maps.get(r["map"], len(maps)),
             order[r["scenario"]],
-            key[r["method"]],
+            order_of_method(r["method"]),
             order_of_test(r["test"]),
             r["episode"],
         )
@@ -262,6 +262,11 @@ def _progress(total: int, enabled: bool) -> Callable[..., None]:
             bar.close()
 
     return update
+
+
+def order_of_method(m: str) -> tuple[int, str]:
+    """Sort key of method names: :data:`METHODS` in order, then any others by name."""
+    return (METHODS.index(m), "") if m in METHODS else (len(METHODS), m)
 
 
 def order_of_test(t: str) -> tuple[int, str]:

@@ -361,7 +361,7 @@ class BenchmarkEnv(NavEnv):
                 raise ConfigError(f"{name}: {problem}")
         if isinstance(settings, str) or not all(isinstance(x, str) for x in settings):
             raise ConfigError(f"settings: expected a list of KEY=VALUE strings, got {settings!r}")
-        count, rest = _head_count(settings)
+        count, rest = head_count(settings)
         sc = self.scenario
         base = apply_settings(apply_settings(EnvConfig.load(config), sc.env), rest)
         total = sc.count if count is None or not sc.walkers else count
@@ -472,7 +472,7 @@ class BenchmarkEnv(NavEnv):
         return super().reset(options=merged)
 
 
-def _head_count(settings: Sequence[str]) -> tuple[int | None, list[str]]:
+def head_count(settings: Sequence[str]) -> tuple[int | None, list[str]]:
     """``pedestrians.count`` of ``settings`` (the walkers' head count), and the rest."""
     count, rest = None, []
     for item in settings:
