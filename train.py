@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from lim2n.cli import MAP_HELP, map_reference
-from lim2n.config import Range, apply_settings, with_overrides
+from lim2n.config import ConfigError, Range, apply_settings, with_overrides
 from lim2n.errors import InputError
 from lim2n.policies.sac import TrainConfig, read_meta, run_folder, train
 from lim2n.policies.sb3 import model_zip_data
@@ -75,6 +75,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--resume", help="checkpoint .zip in a run folder to continue from")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--map", help=f"override env.world.map: {MAP_HELP}")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override any config key, dotted, the value in YAML (e.g. sac.algo=sbx or "
+        "env.pedestrians.count_max=6); repeatable",
+    )
     return parser
 
 
@@ -111,6 +119,11 @@ def _configs(args: argparse.Namespace) -> tuple[TrainConfig, TrainConfig]:
     if args.map:
         # A file goes in as its absolute path: the run folder's config must find it.
         cfg = apply_settings(cfg, [f"env.world.map={json.dumps(map_reference(args.map))}"])
+    if args.set:
+        try:
+            cfg = apply_settings(cfg, args.set)
+        except ConfigError as exc:
+            raise _Refused(f"--set: {exc}") from None
     return cfg, base
 
 
@@ -126,6 +139,9 @@ def _resume_command(
         cmd += ["--config", args.config]
     if args.resume and args.map:
         cmd += ["--map", args.map]
+    if args.resume:
+        for item in args.set:
+            cmd += ["--set", item]
     for flag, key in (("--total-steps", "total_steps"), ("--n-envs", "n_envs"), ("--seed", "seed")):
         if getattr(cfg, key) != getattr(reference, key):
             cmd += [flag, str(getattr(cfg, key))]

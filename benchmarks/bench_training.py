@@ -10,18 +10,13 @@ installed). JAX is held to one CPU thread, as torch is with ``threads: 1``.
 from __future__ import annotations
 
 import argparse
-import os
 import time
 from typing import Any
-
-# One XLA CPU thread for SBX (read when JAX starts), the like of torch.set_num_threads(1).
-os.environ.setdefault(
-    "XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
-)
 
 import torch
 
 from lim2n.policies.sac import TrainConfig, make_vec_env
+from lim2n.policies.sb3 import import_sbx
 
 SETTINGS: list[dict[str, Any]] = [
     {"algo": "sbx", "n_envs": 1, "vec_env": "dummy", "threads": 1, "train_freq": 1},
@@ -38,7 +33,8 @@ def measure(setting: dict[str, Any], steps: int) -> tuple[float, float] | None:
     """(env steps/s, gradient updates/s) of one setting; None when its library is missing."""
     if setting.get("algo", "sb3") == "sbx":
         try:
-            from sbx import SAC
+            # One XLA CPU thread (set before JAX starts), the like of torch.set_num_threads(1).
+            SAC = import_sbx().SAC
         except ImportError:
             return None
     else:

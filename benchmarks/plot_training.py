@@ -45,24 +45,36 @@ def held_out(run: Path) -> tuple[list[int], list[dict[str, str]]]:
 
 
 def compare(runs: list[Path], out: Path) -> None:
-    """Held-out success (20 episodes each, where the runs have it) and training success and
-    collision rates (last 100 episodes) of several runs. A curriculum's training episodes
+    """Held-out success (``eval_episodes`` each), against env steps and, where ``eval.csv``
+    has ``train_wall_s``, against hours, and training success and collision rates (last 100
+    episodes) of several runs. A curriculum's training episodes
     are easier than the held-out ones, so only the first panel compares such runs fairly."""
-    fig, (ax0, ax1, ax2) = plt.subplots(1, 3, figsize=(15, 3.6))
+    timed = all(rows and "train_wall_s" in rows[0] for _, rows in map(held_out, runs))
+    fig, axes = plt.subplots(1, 4 if timed else 3, figsize=(20 if timed else 15, 3.6))
+    ax0, ax1, ax2 = axes[:3]
     for run in runs:
         t, rows = held_out(run)
         ax0.plot(t, [100 * float(r["success_rate"]) for r in rows], marker=".", label=run.name)
+        if timed:
+            # Held-out success per hour of training (demonstrations and evaluations included).
+            hours = [float(r["train_wall_s"]) / 3600 for r in rows]
+            axes[3].plot(
+                hours, [100 * float(r["success_rate"]) for r in rows], marker=".", label=run.name
+            )
         for ax, tag in ((ax1, "episode/success"), (ax2, "episode/collision")):
             s, v = scalars(run, tag)
             ax.plot(s, [100 * x for x in v], label=run.name)
-    ax0.set_title("held-out episodes: success (20 per point)")
+    ax0.set_title("held-out episodes: success")
     for ax, what in ((ax1, "success"), (ax2, "collision")):
         ax.set_title(f"training episodes: {what} (last 100 episodes)")
-    for ax in (ax0, ax1, ax2):
+    for ax in axes:
         ax.set_xlabel("env steps")
         ax.set_ylabel("%")
         ax.set_ylim(-2, 102)
         ax.legend(fontsize=7)
+    if timed:
+        axes[3].set_title("held-out success per hour of wall time")
+        axes[3].set_xlabel("hours (this machine)")
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)

@@ -73,6 +73,9 @@ def test_tiny_sac_run_writes_run_folder_and_resumes(tmp_path: Path) -> None:
         assert (run / name).is_file()
     rows = (run / "eval.csv").read_text().splitlines()
     assert rows[0].startswith("timesteps,success_rate") and len(rows) == 3  # at 150 and 300
+    assert rows[0].endswith(",train_wall_s")
+    walls = [float(r.rsplit(",", 1)[1]) for r in rows[1:]]
+    assert 0 <= walls[0] <= walls[1], "wall time trained so far, growing"
     ckpts = sorted((run / "checkpoints").glob("model_*_steps.zip"))
     assert ckpts
     result = evaluate(str(run / "model.zip"), episodes=1, seed=0)
@@ -228,8 +231,10 @@ def test_curriculum_stages_reconfigure_the_training_envs(tmp_path: Path) -> None
             return True
 
     train(cfg, progress_bar=False, callbacks=[Watch()])
-    # Episodes of 30 steps: each stage's crowd appears after the episode running at its start.
-    assert all(n == 0 for t, n in seen if t <= 80)
+    # Episodes of 30 steps (60 env steps over the 2 envs): each stage's crowd appears after
+    # the episode running at its start, which keeps its people, the first stage's too.
+    assert seen[0][1] == 4
+    assert all(n == 0 for t, n in seen if 60 <= t <= 80) and any(60 <= t <= 80 for t, _ in seen)
     assert any(n == 2 for t, n in seen if 110 < t <= 160)
     assert all(n == 4 for t, n in seen if t > 200)
 
@@ -252,6 +257,8 @@ def test_reconfigure_changes_what_episodes_draw_and_nothing_fixed() -> None:
     env.reset(seed=0)
     assert len(env.crowd) == 1 and not env.world.layout.random_squares
     env.reconfigure({"pedestrians": {"count": 3}, "world": {"num_squares": 2, "num_segments": 0}})
+    env.step(env.action_space.sample())
+    assert len(env.crowd) == 1, "the episode under way keeps its people"
     env.reset(seed=0)
     assert len(env.crowd) == 3 and len(env.world.layout.random_squares) == 2
     with pytest.raises(ValueError, match=r"cannot change observation, world\.map"):

@@ -36,6 +36,7 @@ world:
   detour_candidates: 8     # goals a detour goal is picked from
 pedestrians:
   count: 4                 # random pedestrians per episode
+  count_max: -1            # -1: always count; else a head count drawn from count..count_max
   orca_fraction: 0.5       # share driven by ORCA; the rest by the Social Force Model
   radius: 0.25             # m
   preferred_speed: 0.8     # m/s, mean
@@ -44,6 +45,7 @@ pedestrians:
   see_robot: true          # false: CrowdNav's invisible robot
   orca_robot_margin: 0.3   # m added to the robot ORCA walkers avoid (0: plain RVO2)
   goal_tolerance: 0.4      # m
+  route_goals: true        # walk to random goals along the shortest path (through doors)
   goal_timeout: 30.0       # s before a stuck pedestrian takes a new goal
   spawn_distance: 1.5      # m from the robot's start
   personal_space: 0.5      # m of gap below which info flags an intrusion
@@ -53,7 +55,7 @@ pedestrians:
     ped_range: 0.3
     anisotropy: 0.35
     obstacle_strength: 10.0
-    obstacle_range: 0.2
+    obstacle_range: 0.05
     max_speed_factor: 1.3
     side_bias: 0.3
     arrival_radius: 0.5
@@ -76,6 +78,8 @@ task:
   guide_far: 2.5
   vip_follow_range: 2.0
   guide_arrival: 1.5
+  follow_share: 0.0        # share of random episodes that follow a walking VIP
+  guide_share: 0.0         # share that guide a VIP to a goal (the rest: goto; sum <= 1)
 constraints:               # random told constraints in training episodes
   probability: 0.8         # share of episodes that get any
   potential_obstacles: [0, 2]

@@ -345,3 +345,39 @@ def _taut_leg(g: Guidance, a: FloatArray, b: FloatArray) -> tuple[float, float]:
         p = q
     tail = float(np.hypot(*(b - p)))
     return total + tail, hop + tail
+
+
+def route_points(
+    g: Guidance, a: FloatArray, b: FloatArray, max_points: int = 200
+) -> list[FloatArray]:
+    """The grid path from ``a`` to ``b`` on ``g`` pulled taut, as the points where it turns,
+    ending at ``b`` itself: straight legs a disc of ``g.robot_radius`` can walk. Empty when
+    ``b`` is cut off from ``a``. Walkers with a far goal walk it leg by leg (through doors,
+    round wall ends) instead of pressing against the wall between."""
+    g.set_target(b)
+    r, c = nearest_finite(g.cost, g._clamp(g.to_cell(a)))
+    if not math.isfinite(g.dist[r, c]):
+        return []
+    p = np.asarray(a, dtype=np.float64)
+    points: list[FloatArray] = []
+    for _ in range(max_points):
+        if g.distance(p) <= 2 * g.cell or math.dist(p, b) <= 2 * g.cell:
+            break
+        q = g.lookahead(p, 2.0, line_of_sight=True)
+        if np.allclose(q, p):
+            break
+        # Collinear hops (2 m legs down a long corridor) merge into one.
+        if len(points) >= 2:
+            d0, d1 = points[-1] - points[-2], q - points[-1]
+            if abs(d0[0] * d1[1] - d0[1] * d1[0]) < 1e-3 * float(np.hypot(*d0) * np.hypot(*d1)):
+                points[-1] = q
+                p = q
+                continue
+        if not points or math.dist(points[-1], q) > 0.25:
+            points.append(q)
+        p = q
+    end = np.asarray(b, dtype=np.float64)
+    if points and math.dist(points[-1], end) <= 0.25:
+        points.pop()  # a hop of a few cells short of the end: the end itself
+    points.append(end)
+    return points

@@ -28,6 +28,7 @@ from lim2n.envs.constraints import (
     vertices,
     via_from,
 )
+from lim2n.envs.generator import generate_home
 from lim2n.envs.geometry import point_polygon_distance
 from lim2n.envs.guidance import Guidance, shortest_length
 from lim2n.envs.lidar import Lidar
@@ -120,8 +121,11 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     A1 defaults). Constraints the laser cannot see (potential obstacles, safety zones) are
     merged into the scan as virtual obstacles, and Task Mode Processing turns the mission
     (goto, follow or guide; via points; VIP) into the goal g^t, so one policy serves every
-    task. Without reset options an episode is a random goto task; most episodes also get
-    random potential obstacles, safety zones and via points (``constraints.probability``).
+    task. Without reset options an episode is a random goto task, or with the shares
+    ``task.follow_share`` and ``task.guide_share`` a following or guiding one with a random
+    VIP; most episodes also get random potential obstacles, safety zones and via points
+    (``constraints.probability``). With ``world.generated_share`` an episode may play in a
+    freshly generated home instead of ``world.map``.
 
     Subclasses add tasks and dynamic agents through small hooks, not by copying ``step``:
     ``_reset_task``, ``_reset_crowd``, ``_reset_mode``, ``_update_world``, ``_update_task``,
@@ -243,9 +247,13 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.render_mode = render_mode
         cfg = self.config
         self.world = World(cfg.world)
+        self._map_world = self.world
+        """The world on ``world.map``; ``world`` is a generated home in some episodes."""
         self.lidar = Lidar(cfg.lidar)
         self.robot = make_robot(cfg.robot)
         self.crowd = Crowd(cfg.pedestrians)
+        self._next_crowd: Crowd | None = None
+        """The crowd of a :meth:`reconfigure`, taken at the next reset."""
         self.metadata = {**self.metadata, "render_fps": round(1.0 / cfg.dt)}
         self.goal: FloatArray = np.zeros(2)
         self.scan: FloatArray = np.full(self.lidar.num_beams, cfg.lidar.range_max)
@@ -296,8 +304,11 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             for key in ("constraints", "hazards")
             for c in constraints_from(options.get(key), f"reset option {key}")
         ]
+        # A drawn heading may be turned toward a drawn VIP (follow and guide episodes).
+        heading_free = True
         if "start" in options:
             start = _pose_option(options["start"], "start")
+            heading_free = start.shape[0] == 2
             if start.shape[0] == 2:
                 start = np.array([start[0], start[1], rng.uniform(-math.pi, math.pi)])
             self._check_free(start[:2], "start")
@@ -305,6 +316,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             xy = self._sample_clear_of(given, clearance, "start")
             start = np.array([xy[0], xy[1], rng.uniform(-math.pi, math.pi)])
         self.robot.reset((float(start[0]), float(start[1]), float(start[2])))
+        # People the task adds (a drawn VIP), placed by _reset_crowd before the random ones.
+        self._task_people: list[PedestrianSpec] = []
         if "mission" in options:
             if "goal" in options:
                 raise OptionError(
@@ -314,14 +327,17 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         else:
             if "goal" in options:
                 goal = _xy_option(options["goal"], "goal")
+                mission = Mission("goto", goal=(float(goal[0]), float(goal[1])))
             else:
-                goal = self._sample_goal(given, clearance, start[:2])
-            mission = Mission("goto", goal=(float(goal[0]), float(goal[1])))
+                mission = self._sample_mission(given, clearance, options, heading_free)
         if mission.goal is not None and mission.task != "follow":
             self._check_free(
                 np.asarray(mission.goal), "mission.goal" if "mission" in options else "goal"
             )
         self.goal = np.asarray(mission.goal if mission.goal is not None else start[:2], float)
+        if mission.task == "follow" and self._task_people:
+            # Where the drawn VIP walks to (as _reset_mode sets it): constraints keep clear.
+            self.goal = np.array(self._task_people[0].route[-1], dtype=float)
         told: tuple[Constraint, ...] = ()
         if "constraints" in options:
             told = constraints_from(options["constraints"], "reset option constraints")
@@ -332,7 +348,10 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         ):
             # Training: only an episode the caller did not pin gets random constraints.
             told, via = self._sample_constraints()
-            mission = replace(mission, via=via)
+            if mission.task == "goto":
+                mission = replace(mission, via=via)
+            else:
+                told = self._clear_for_vip(told)
         self.mission = mission
         self.constraints = told
         self.hazards = (
@@ -390,6 +409,167 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         score = np.where(np.isfinite(detour), detour, -1.0)
         return candidates[int(np.argmax(score))]
 
+    def _sample_mission(
+        self,
+        regions: list[FloatArray],
+        clearance: float,
+        options: dict[str, Any],
+        heading_free: bool,
+    ) -> Mission:
+        """The mission of a random episode: follow, guide or goto in the shares of
+        ``task.follow_share`` and ``task.guide_share`` (drawn only when one is above 0, so
+        episodes without them draw as they always did). A follow or guide episode whose VIP
+        does not fit (a cramped map) is a goto episode instead. A drawn VIP goes to
+        ``self._task_people``; with ``heading_free`` the robot turns to face it."""
+        t = self.config.task
+        task = "goto"
+        if t.follow_share > 0.0 or t.guide_share > 0.0:
+            u = self.np_random.random()
+            if u < t.follow_share:
+                task = "follow"
+            elif u < t.follow_share + t.guide_share:
+                task = "guide"
+        start = self.robot.position
+        if task != "goto":
+            # Clear of the people the options place, and with an id after theirs.
+            placed = [
+                _pedestrian(p, f"reset option pedestrians[{i}]")
+                for i, p in enumerate(options.get("pedestrians") or [])
+            ]
+            vip_id = max([0, *(p.id for p in placed)]) + 1
+            others = [np.asarray(p.position, dtype=np.float64) for p in placed]
+            drawn = (
+                self._follow_mission(vip_id, others)
+                if task == "follow"
+                else self._guide_mission(regions, clearance, vip_id, others)
+            )
+            if drawn is not None:
+                mission, vip = drawn
+                if heading_free:
+                    bearing = math.atan2(vip.position[1] - start[1], vip.position[0] - start[0])
+                    theta = math.remainder(bearing + self.np_random.uniform(-0.5, 0.5), math.tau)
+                    self.robot.reset((float(start[0]), float(start[1]), theta))
+                self._task_people.append(vip)
+                return mission
+        goal = self._sample_goal(regions, clearance, start)
+        return Mission("goto", goal=(float(goal[0]), float(goal[1])))
+
+    def _follow_mission(
+        self, vip_id: int, others: list[FloatArray]
+    ) -> tuple[Mission, PedestrianSpec] | None:
+        """A follow mission and its VIP: 1-2 m from the robot, walking the shortest path to a
+        random goal 4 m or more away (not looped) at 0.4-0.7 m/s, a way that keeps 0.3 m off
+        the robot's start; None if none fits."""
+        from lim2n.envs.guidance import route_points
+
+        rng = self.np_random
+        body = self.config.pedestrians.radius + 0.05
+        robot = self.robot.position
+        keep = self.robot.radius + self.config.pedestrians.radius + 0.3
+        field: Guidance | None = None
+        for _ in range(10):
+            vip = self._place_vip(1.0, 2.0, others)
+            if vip is None:
+                return None
+            try:
+                goal = self.world.sample_free(rng, body, near_to=vip, min_distance=4.0)
+            except FreeSpaceError:
+                continue
+            if field is None:
+                field = Guidance.for_world(self.world, (), body)
+            route = route_points(field, vip, goal)
+            if not route or math.dist(route[-1], vip) < 4.0:
+                continue
+            # A walk that passes the robot's start would be blocked by a robot standing there.
+            legs = np.array([vip, *route])
+            ab = legs[1:] - legs[:-1]
+            t = ((robot - legs[:-1]) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-12)
+            near = legs[:-1] + np.clip(t, 0.0, 1.0)[:, None] * ab
+            if float(np.hypot(*(near - robot).T).min()) < keep:
+                continue
+            spec = PedestrianSpec(
+                vip_id,
+                vip,
+                [np.asarray(p, dtype=np.float64) for p in route],
+                policy="orca" if rng.random() < 0.5 else "sfm",
+                speed=float(rng.uniform(0.4, 0.7)),
+                loop=False,
+            )
+            return Mission("follow", vip=vip_id), spec
+        return None
+
+    def _guide_mission(
+        self, regions: list[FloatArray], clearance: float, vip_id: int, others: list[FloatArray]
+    ) -> tuple[Mission, PedestrianSpec] | None:
+        """A guide mission and its VIP: 0.8-1.5 m from the robot, and a goal from
+        :meth:`_sample_goal` 3 m or more from both that the VIP can walk to; None if none
+        fits. The Guide mode walks the VIP (at 0.4-0.7 m/s) after the robot."""
+        rng = self.np_random
+        body = self.config.pedestrians.radius
+        start = self.robot.position
+        for _ in range(10):
+            vip = self._place_vip(0.8, 1.5, others)
+            if vip is None:
+                return None
+            goal = self._sample_goal(regions, clearance, start)
+            if min(math.dist(goal, start), math.dist(goal, vip)) < 3.0:
+                continue
+            if not self.world.connected([vip, goal], body, []):
+                continue
+            # Its one route point is where it stands (no random goal to draw): the Guide
+            # mode walks it from the first step.
+            spec = PedestrianSpec(
+                vip_id,
+                vip,
+                [vip.copy()],
+                policy="orca" if rng.random() < 0.5 else "sfm",
+                speed=float(rng.uniform(0.4, 0.7)),
+                loop=False,
+            )
+            mission = Mission("guide", goal=(float(goal[0]), float(goal[1])), vip=vip_id)
+            return mission, spec
+        return None
+
+    def _place_vip(self, near: float, far: float, others: list[FloatArray]) -> FloatArray | None:
+        """A VIP's start ``near``..``far`` m from the robot: free for a pedestrian's body, in
+        the robot's line of sight, clear of ``others``; None after 50 draws."""
+        rng = self.np_random
+        body = self.config.pedestrians.radius
+        robot = self.robot.position
+        sight = min(self.robot.radius, body)
+        for _ in range(50):
+            r, a = rng.uniform(near, far), rng.uniform(-math.pi, math.pi)
+            p = np.array([robot[0] + r * math.cos(a), robot[1] + r * math.sin(a)])
+            if (
+                self.world.is_free(p, body)
+                and all(math.dist(p, q) >= 2 * body + 0.2 for q in others)
+                and self._line_free(robot, p, sight)
+            ):
+                return p
+        return None
+
+    def _line_free(self, a: FloatArray, b: FloatArray, clearance: float) -> bool:
+        """Whether a disc of radius ``clearance`` can slide straight from ``a`` to ``b``
+        (checked every half a raster cell)."""
+        step = self.world.config.resolution / 2
+        n = max(1, math.ceil(math.dist(a, b) / step))
+        return all(self.world.is_free(a + (b - a) * (k / n), clearance) for k in range(n + 1))
+
+    def _clear_for_vip(self, told: tuple[Constraint, ...]) -> tuple[Constraint, ...]:
+        """The random constraints of a follow or guide episode, less those on the drawn VIP
+        and, last first, those that cut the robot off from the VIP or the goal."""
+        if not self._task_people:
+            return told
+        vip = np.asarray(self._task_people[0].position, dtype=np.float64)
+        keep = self.robot.radius + self.config.pedestrians.radius + 0.3
+        kept = [c for c in told if _far_from(c.region, (vip,), keep)]
+        points = [self.robot.position, vip, self.goal]
+        while kept and not self.world.connected(
+            points, self.robot.radius, [vertices(c.region) for c in kept]
+        ):
+            kept.pop()
+        return tuple(kept)
+
     def _sample_constraints(self) -> tuple[tuple[Constraint, ...], tuple[ViaPoint, ...]]:
         """Random potential obstacles, safety zones and via points for a training episode.
 
@@ -442,6 +622,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         """Place the pedestrians: those in ``options["pedestrians"]``, then random ones."""
         raw = options.get("pedestrians") or []
         specs = [_pedestrian(p, f"reset option pedestrians[{i}]") for i, p in enumerate(raw)]
+        specs += getattr(self, "_task_people", [])  # a VIP that _reset_task drew
         names = {p.id: p.name for p in self.world.map.people}
         try:
             self.crowd.reset(
@@ -617,6 +798,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             for i, p in enumerate(options.get("obstacles") or [])
         ]
         self._note_seed()
+        if self._next_crowd is not None:
+            self.crowd, self._next_crowd = self._next_crowd, None
+        self._pick_world()
         failed: dict[str, int] = {}
         last = ""
         for _ in range(max(1, self.reset_attempts)):
@@ -654,6 +838,19 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         start = StepOutcome(clearance=clearance, pedestrian_distance=pedestrian_distance)
         info = self._info(start, dict.fromkeys(self._reward_names(), 0.0))
         return self.observation_type.observe(), info
+
+    def _pick_world(self) -> None:
+        """This episode's world: a freshly generated home with probability
+        ``world.generated_share`` (seeded by the episode's generator), else the map's."""
+        cfg = self.config.world
+        if cfg.generated_share <= 0.0:
+            self.world = self._map_world
+            return
+        if self.np_random.random() >= cfg.generated_share:
+            self.world = self._map_world
+            return
+        seed = int(self.np_random.integers(*cfg.generated_seeds))
+        self.world = World(cfg, generate_home(seed))
 
     def step(self, action: Array) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         self.robot.step(action, self.config.dt)
@@ -709,8 +906,10 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             )
         self.config = new
         self.world.config = new.world
+        self._map_world.config = new.world
         if new.pedestrians != self.crowd.config:
-            self.crowd = Crowd(new.pedestrians)
+            # From the next reset: the episode under way keeps its people (a followed VIP).
+            self._next_crowd = Crowd(new.pedestrians)
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":

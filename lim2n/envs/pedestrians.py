@@ -16,10 +16,12 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 
 from lim2n.config import ConfigError, check_keys, num, validate
+from lim2n.envs.guidance import Guidance, route_points
 from lim2n.envs.orca import OrcaCrowd, segments_to_obstacles
 from lim2n.envs.pedestrian_model import PedestrianBatch, PedestrianModel
 from lim2n.envs.sfm import SocialForceModel, SocialForceParams
 from lim2n.envs.types import FloatArray
+from lim2n.envs.world import FreeSpaceError
 from lim2n.errors import OptionError
 
 if TYPE_CHECKING:
@@ -37,6 +39,8 @@ random pedestrians' ids count on from the largest)."""
 MAX_ROUTE = 1000
 """The most goals a placed pedestrian's route may have."""
 _WALL_SLACK = 1.0
+_LEG_REACH = 0.25
+"""m from the end of a routed leg (not the last) at which a walker turns onto the next."""
 """m walked before a grid map's nearby walls are gathered again (see Crowd._walls_near)."""
 
 
@@ -63,6 +67,9 @@ class PedestrianConfig:
 
     count: int = num(4, ge=0, le=MAX_PEDESTRIANS)
     """Random pedestrians per episode (0 for none); reset options may place others."""
+    count_max: int = num(-1, ge=-1, le=MAX_PEDESTRIANS)
+    """-1: always ``count``. Else each episode draws its head count uniformly from
+    ``count``..``count_max`` (training on sparse and dense crowds alike)."""
     orca_fraction: float = num(0.5, ge=0, le=1.0)
     """Share of random pedestrians driven by ORCA; the rest follow the Social Force Model."""
     radius: float = num(0.25, ge=0.05, le=1.5, unit="m")
@@ -82,6 +89,10 @@ class PedestrianConfig:
     default keeps such a walker about 0.3 m off a standing robot."""
     goal_tolerance: float = num(0.4, gt=0, le=10.0, unit="m")
     """m from a goal at which a pedestrian takes its next goal."""
+    route_goals: bool = True
+    """A pedestrian without a route walks to its random goal along the shortest path on the
+    map (through doors, round wall ends: :func:`~lim2n.envs.guidance.route_points`), leg by leg.
+    False: straight at the goal, pressing against any wall between until ``goal_timeout``."""
     goal_timeout: float = num(30.0, ge=0.1, le=3600.0, unit="s")
     """s after which a pedestrian that has not reached its goal takes a new one."""
     spawn_distance: float = num(1.5, ge=0, le=100.0, unit="m")
@@ -93,6 +104,11 @@ class PedestrianConfig:
 
     def __post_init__(self) -> None:
         validate(self, "pedestrians", recursive=False)
+        if self.count_max != -1 and self.count_max < self.count:
+            raise ConfigError(
+                f"pedestrians.count_max: {self.count_max} is below count {self.count}; give "
+                "-1 (always count) or a maximum of at least count"
+            )
         lo, hi = self.speed_range
         if not lo <= hi:
             raise ConfigError(
@@ -223,6 +239,10 @@ class Crowd:
         """A steered slot's own walking speed, kept while :meth:`hold` stands it still."""
         self.route_index: np.ndarray = np.zeros(n, dtype=np.int64)
         self.goal_age: FloatArray = np.zeros(n)
+        self.legs: list[list[FloatArray]] = [[] for _ in range(n)]
+        """A routeless slot's legs still to walk to its random goal (``route_goals``)."""
+        self._field: Guidance | None = None
+        self._field_layout: object = None
         self.n_sfm = n
         self._orca_others = np.zeros(0, dtype=np.int64)
         self._wall_cache: tuple[Any, FloatArray, float, FloatArray] | None = None
@@ -283,7 +303,10 @@ class Crowd:
             raise OptionError(
                 f"reset option pedestrians: {len(specs)} people, at most {MAX_PEDESTRIANS}"
             )
-        n = len(specs) + cfg.count
+        count = cfg.count
+        if cfg.count_max > cfg.count:
+            count = int(rng.integers(cfg.count, cfg.count_max + 1))
+        n = len(specs) + count
         self._clear(n)
         clearance = cfg.radius + 0.05
         x0, y0, x1, y1 = world.map.bounds
@@ -310,8 +333,8 @@ class Crowd:
             self.loops[i] = s.loop
         next_id = max([0, *ids]) + 1
         avoid = [np.asarray(robot_xy, dtype=np.float64)[:2], *(keep_clear or [])]
-        n_orca = round(cfg.orca_fraction * cfg.count)
-        for k in range(cfg.count):
+        n_orca = round(cfg.orca_fraction * count)
+        for k in range(count):
             i = len(specs) + k
             self.positions[i] = self._spawn_point(rng, world, clearance, avoid, i)
             self.ids[i] = next_id + k
@@ -358,12 +381,30 @@ class Crowd:
             self._wall_cache = cache
         return cache[3]
 
+    def _aims(self, ns: int) -> FloatArray:
+        """The SFM slots' goals as the model sees them: a leg's end is a point to pass, not
+        to stop at, so it is moved on along the leg by the arrival radius, and the walker
+        does not slow down at every door it is routed through."""
+        aims = self.goals[:ns]
+        ahead = self.config.sfm.arrival_radius
+        if ahead <= 0 or not any(self.legs[:ns]):
+            return aims
+        aims = aims.copy()
+        for i in range(ns):
+            if self.legs[i]:
+                d = aims[i] - self.positions[i]
+                norm = float(np.hypot(*d))
+                if norm > 1e-9:
+                    aims[i] += d * (ahead / norm)
+        return aims
+
     def _order_slots(self) -> None:
         """Put SFM pedestrians in the first slots and ORCA ones after (see :meth:`step`)."""
         perm = np.argsort(self.is_orca, kind="stable")
         for name in ("positions", "velocities", "goals", "speeds", "radii", "ids", "is_orca"):
             setattr(self, name, getattr(self, name)[perm])
         self.route_index = self.route_index[perm]
+        self.legs = [self.legs[i] for i in perm]
         self.loops = self.loops[perm]
         self.pinned = self.pinned[perm]
         self.walking_speeds = self.walking_speeds[perm]
@@ -405,10 +446,28 @@ class Crowd:
             if not first and not (last and not self.loops[i]):
                 self.route_index[i] = (self.route_index[i] + 1) % len(route)
             return route[int(self.route_index[i])]
+        if self.legs[i]:
+            return self.legs[i].pop(0)
         # Random waypoints reachable from where the pedestrian stands.
-        return world.sample_free(
-            rng, self.config.radius + 0.05, near_to=self.positions[i], min_distance=2.0
-        )
+        try:
+            goal = world.sample_free(
+                rng, self.config.radius + 0.05, near_to=self.positions[i], min_distance=2.0
+            )
+        except FreeSpaceError:
+            # Pushed into a pocket with no goal 2 m off (a cramped map, a wide body): stand
+            # here and try again after goal_timeout, rather than end the episode.
+            return np.array(self.positions[i], dtype=np.float64)
+        if not self.config.route_goals:
+            return goal
+        if self._field is None or self._field_layout is not world.layout:
+            # The episode's raster (map and clutter), for a disc a little wider than a body.
+            self._field = Guidance.for_world(world, (), self.config.radius + 0.05)
+            self._field_layout = world.layout
+        legs = route_points(self._field, self.positions[i], goal)
+        if not legs:
+            return goal  # cut off on the coarse grid: straight at it, as without routing
+        self.legs[i] = legs[1:]
+        return legs[0]
 
     def step(
         self,
@@ -446,7 +505,7 @@ class Crowd:
             sfm = PedestrianBatch(
                 positions=bodies[:ns],
                 velocities=vels[:ns],
-                goals=self.goals[:ns],
+                goals=self._aims(ns),
                 preferred_speeds=self.speeds[:ns],
                 radii=radii[:ns],
                 others_pos=bodies[ns:end],
@@ -482,6 +541,11 @@ class Crowd:
         self.velocities = new_vel
         self.goal_age += dt
         dist = np.hypot(*(self.goals - self.positions).T)
-        due = (dist <= cfg.goal_tolerance) | (self.goal_age >= cfg.goal_timeout)
+        # A leg's end is passed close (the next leg starts clear of the corner it turns).
+        reach = np.array([_LEG_REACH if legs else cfg.goal_tolerance for legs in self.legs])
+        due = (dist <= reach) | (self.goal_age >= cfg.goal_timeout)
         for i in np.flatnonzero(due & ~self.pinned):
+            # A timed-out leg drops the rest of its route: the way is blocked (a person).
+            if self.goal_age[i] >= cfg.goal_timeout:
+                self.legs[int(i)] = []
             self.goals[i] = self._next_goal(rng, world, int(i))

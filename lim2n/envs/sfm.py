@@ -61,8 +61,13 @@ class SocialForceParams:
         obstacle_strength: A_w, wall repulsion at contact in m/s². 10 m/s², numerically
             Helbing & Molnár's U0 = 10 m²/s² (PySocialForce u0 = 10), chosen to keep walls
             stiffer than pedestrians.
-        obstacle_range: B_w, decay length of wall repulsion in m. 0.2 m, the R of the wall
-            potential in Helbing & Molnár 1995 (PySocialForce: r = 0.2 m, sigma = 0.2 m).
+        obstacle_range: B_w, decay length of wall repulsion in m. 0.05 m, chosen, shorter
+            than the 0.2 m of Helbing & Molnár 1995 (0.08 m in Helbing et al. 2000). Walkers
+            here are routed along paths clear of walls (``pedestrians.route_goals``), so the
+            wall force only has to keep bodies off walls. At 0.2 m the two jambs of a 1 m door
+            beat the goal force of a walker at 0.6 m/s and it stalls in front of the door;
+            ``python benchmarks/bench_walkers.py`` measures the share of time walkers stand
+            stuck in generated homes for each setting.
         max_speed_factor: cap on speed as a multiple of the preferred speed. 1.3 as in
             Helbing & Molnár 1995 (v_max = 1.3 v0) and PySocialForce.
         side_bias: strength of a sideways push to the right of e_i, as a fraction of the
@@ -92,7 +97,7 @@ class SocialForceParams:
     ped_range: float = num(0.3, ge=0.02, le=10.0, unit="m")
     anisotropy: float = num(0.35, ge=0, le=1.0)
     obstacle_strength: float = num(10.0, ge=0, le=1000.0, unit="m/s^2")
-    obstacle_range: float = num(0.2, ge=0.02, le=10.0, unit="m")
+    obstacle_range: float = num(0.05, ge=0.02, le=10.0, unit="m")
     max_speed_factor: float = num(1.3, gt=0, le=10.0)
     side_bias: float = num(0.3, ge=0, le=10.0)
     arrival_radius: float = num(0.5, ge=0, le=10.0, unit="m")
@@ -246,6 +251,8 @@ def check_dt(dt: object) -> float:
 # ---------------------------------------------------------------------------------------------
 
 _TAU, _A, _B, _LAMBDA, _AW, _BW, _VMAX, _BIAS, _ARRIVE, _CUT, _CUTW, _SUB = range(12)
+_SECTORS = 16
+"""Directions round a body that wall points are pooled in (the nearest of each pushes)."""
 
 
 @njit(cache=True, nogil=True)
@@ -275,6 +282,9 @@ def _forces_kernel(
     arrive = prm[_ARRIVE]
     cut = prm[_CUT]
     cut_w = prm[_CUTW]
+    best = np.zeros(_SECTORS)
+    best_x = np.zeros(_SECTORS)
+    best_y = np.zeros(_SECTORS)
     for i in range(n):
         px = pos[i, 0]
         py = pos[i, 1]
@@ -331,8 +341,12 @@ def _forces_kernel(
         f_soc[i, 0] = fx
         f_soc[i, 1] = fy
 
-        wx = 0.0
-        wy = 0.0
+        # Walls act by direction: of all wall points within the cutoff, the nearest in each
+        # of _SECTORS sectors round the body pushes, once. A plain sum over segments counts
+        # a corner once per segment meeting there and a grid map's wall once per cell edge,
+        # so that the two jambs of a 1 m door out-push the goal.
+        for q in range(_SECTORS):
+            best[q] = 0.0
         reach = ri + cut_w
         for s in range(m):
             x0 = seg[s, 0]
@@ -366,8 +380,17 @@ def _forces_kernel(
                 nx = 1.0
                 ny = 0.0
             mag = a_obs * math.exp((ri - d) / b_obs)
-            wx += mag * nx
-            wy += mag * ny
+            q = int((math.atan2(ny, nx) + math.pi) * (_SECTORS / (2.0 * math.pi))) % _SECTORS
+            if mag > best[q]:
+                best[q] = mag
+                best_x[q] = nx
+                best_y[q] = ny
+        wx = 0.0
+        wy = 0.0
+        for q in range(_SECTORS):
+            if best[q] > 0.0:
+                wx += best[q] * best_x[q]
+                wy += best[q] * best_y[q]
         f_obs[i, 0] = wx
         f_obs[i, 1] = wy
 

@@ -59,6 +59,16 @@ class TaskConfig:
     up to ``guide_far``), else it stops."""
     guide_arrival: float = num(1.5, gt=0, le=10.0, unit="m")
     """The guided VIP counts as arrived within this distance of the goal."""
+    follow_share: float = num(0.0, ge=0, le=1.0)
+    """Share of random episodes (reset without a ``mission`` or ``goal`` option) that are
+    following tasks: a VIP starts 1-2 m from the robot and walks at 0.4-0.7 m/s along the
+    shortest path to a random goal 4 m or more away, and the robot follows it. 0: none."""
+    guide_share: float = num(0.0, ge=0, le=1.0)
+    """Share of random episodes that are guiding tasks: a VIP stands 0.8-1.5 m from the
+    robot, in its line of sight, and the robot leads it to a random goal 3 m or more away
+    (a detour goal with ``world.detour_goals``). The rest of the random episodes are goto;
+    ``follow_share + guide_share`` is at most 1. A map too cramped for the VIP gets a goto
+    episode instead."""
 
     def __post_init__(self) -> None:
         if not self.via_reach > 0:
@@ -73,6 +83,12 @@ class TaskConfig:
             raise ConfigError(
                 f"task.follow_distance: {self.follow_distance} m must lie in task.follow_band "
                 f"{[lo, hi]}"
+            )
+        if self.follow_share + self.guide_share > 1.0 + 1e-9:
+            raise ConfigError(
+                f"task.follow_share and task.guide_share: their sum is the share of random "
+                f"episodes that follow or guide, at most 1; got {self.follow_share} + "
+                f"{self.guide_share} = {self.follow_share + self.guide_share:g}"
             )
         if not self.guide_near < self.guide_far:
             raise ConfigError(

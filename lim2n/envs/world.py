@@ -76,11 +76,23 @@ class WorldConfig:
     wall end, into a pocket). Most uniform goals are in plain sight; this trains the turns."""
     detour_candidates: int = num(8, ge=1, le=100)
     """Reachable goals a detour goal is picked from."""
+    generated_share: float = num(0.0, ge=0, le=1.0)
+    """Share of episodes played in a freshly generated home (:func:`~lim2n.envs.generator.
+    generate_home`, a new layout each time) instead of ``map``: training for homes the
+    policy never saw. 0: every episode on ``map``."""
+    generated_seeds: tuple[int, int] = num((0, 1_000_000), ge=0, le=2**31 - 1)
+    """[first, end) of the generator seeds the homes are drawn from. Held-out homes come from
+    a range apart (the training config's evaluation uses one)."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.detour_goals <= 1.0:
             raise ConfigError(f"world.detour_goals must be in [0, 1], got {self.detour_goals}")
         validate(self, "world", recursive=False)
+        lo, hi = self.generated_seeds
+        if not lo < hi:
+            raise ConfigError(
+                f"world.generated_seeds: must be [first, end) with first < end, got {[lo, hi]}"
+            )
         for name in ("square_size", "segment_length"):
             lo, hi = getattr(self, name)
             if not lo <= hi:

@@ -91,7 +91,8 @@ class Curriculum(BaseCallback):
 
 class PeriodicEval(BaseCallback):
     """Every ``every`` env steps, runs ``episodes`` episodes on held-back seeds with the
-    deterministic policy; logs ``eval/*``, appends to ``eval.csv`` and keeps the best model
+    deterministic policy; logs ``eval/*``, appends to ``eval.csv`` (with the wall time trained
+    so far, evaluations included: held-out success per hour) and keeps the best model
     (highest success rate, then fewest collisions) as ``best_model.zip``. Once ``stop()``
     turns True it evaluates no more, and drops an evaluation it is in the middle of (the run
     is stopping; a part of the episodes is no score)."""
@@ -104,9 +105,14 @@ class PeriodicEval(BaseCallback):
         episodes: int,
         seed: int,
         stop: Callable[[], bool] = lambda: False,
+        wall_offset: float = 0.0,
     ) -> None:
         super().__init__()
         self.stop = stop
+        self.wall_offset = wall_offset
+        """Wall seconds the run spent before this segment (demonstrations, earlier
+        segments of a resumed run): ``eval.csv``'s ``train_wall_s`` counts from there."""
+        self._t0 = time.time()
         self.env_config = env_config
         self.run_dir = run_dir
         self.every = every
@@ -115,6 +121,9 @@ class PeriodicEval(BaseCallback):
         self.best: tuple[float, float] | None = None
         self.last = 0
         self._env: gym.Env[Any, Any] | None = None
+
+    def _on_training_start(self) -> None:
+        self._t0 = time.time()
 
     def _on_step(self) -> bool:
         if self.num_timesteps - self.last < self.every or self.stop():
@@ -148,6 +157,7 @@ class PeriodicEval(BaseCallback):
                         "gamma",
                         "timeout",
                         "eval_s",
+                        "train_wall_s",
                     ]
                 )
             writer.writerow(
@@ -156,10 +166,39 @@ class PeriodicEval(BaseCallback):
                     round(summary[k], 4)
                     for k in ("success_rate", "collision", "alpha", "beta", "gamma", "timeout")
                 ]
-                + [round(time.time() - t0, 1)]
+                + [round(time.time() - t0, 1), round(self.wall_offset + t0 - self._t0, 1)]
             )
         score = (summary["success_rate"], -summary["collision"])
         if self.best is None or score > self.best:
             self.best = score
             model.save(self.run_dir / "best_model.zip")
+        return True
+
+
+class PruneReplayBuffers(BaseCallback):
+    """After each step, deletes the replay buffers of all but the newest ``keep`` checkpoints
+    in ``folder``. A resume needs the newest only, and a buffer of 500k transitions is about
+    half a gigabyte: kept at every checkpoint, a long run fills the disk. The model
+    checkpoints stay."""
+
+    def __init__(self, folder: Path, keep: int = 1, every: int = 500) -> None:
+        super().__init__()
+        self.folder = folder
+        self.keep = keep
+        self.every = every
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.every:
+            return True
+        buffers = list(self.folder.glob("model_replay_buffer_*_steps.pkl"))
+        if len(buffers) <= self.keep:
+            return True
+
+        def steps(path: Path) -> int:
+            digits = path.stem.removeprefix("model_replay_buffer_").removesuffix("_steps")
+            return int(digits) if digits.isdigit() else -1
+
+        buffers.sort(key=steps)
+        for old in buffers[: -self.keep]:
+            old.unlink(missing_ok=True)
         return True

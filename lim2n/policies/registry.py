@@ -8,7 +8,8 @@ the browser UI, ``lim2n demo`` and the hardware bridges — takes the same vocab
 * ``gap`` — the reactive follow-the-gap controller
   (:class:`~lim2n.policies.reactive.GapFollower`);
 * ``random`` — uniform random actions from the env's action space;
-* a path to an SB3 SAC ``.zip`` — the trained policy, acting deterministically. Inside the
+* a path to an SB3 SAC ``.zip`` — the trained policy, acting deterministically (SB3's or
+  SBX's, ``sac.algo: sbx``: :func:`~lim2n.policies.sb3.load_sac` tells them apart). Inside the
   run folder that ``train.py`` wrote, :meth:`PolicyRef.env_config` gives the env it was
   trained in, so it is evaluated with the observation it learned from.
 
@@ -116,8 +117,9 @@ def load_policy(name_or_path: str | Path, env: Any) -> Policy:
 
 
 def sb3_policy(model: str | Path, torch_threads: int | None = None) -> Policy:
-    """Deterministic actions of the SB3 SAC ``.zip`` ``model``, loaded once (on the CPU;
-    ``torch_threads`` sets torch's thread count first when given)."""
+    """Deterministic actions of the SB3 (or SBX) SAC ``.zip`` ``model``, loaded once (on the
+    CPU; ``torch_threads`` sets torch's thread count first when given; an SBX model's JAX
+    computes in one thread, :func:`~lim2n.policies.sb3.hold_jax_to_one_thread`)."""
     if torch_threads is not None:
         import torch
 

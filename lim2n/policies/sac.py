@@ -1,7 +1,8 @@
 """Stable-Baselines3 SAC on lim2n/Nav-v0: typed training config, run folders, resumable runs.
 
 torch and stable-baselines3 are imported only when training or loading starts, so the env
-library works without them (``pip install 'lim2n[train]'``).
+library works without them (``pip install 'lim2n[train]'``). ``sac.algo: sbx`` trains SBX's
+SAC (JAX, the same algorithm and API; ``pip install 'lim2n[sbx]'``) instead.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from lim2n.config import (
     with_overrides,
 )
 from lim2n.envs.config import EnvConfig
-from lim2n.policies.sb3 import import_sb3, load_sac, model_zip_data
+from lim2n.policies.sb3 import KINDS, import_sb3, import_sbx, load_sac, model_kind, model_zip_data
 
 MAX_SEED = 2**31 - 1
 """The largest seed: the run seeds its envs, demonstrations and evaluations from it
@@ -90,11 +91,25 @@ class SACConfig:
     extractor: str = "mlp"
     """Features of the Dict observation: ``mlp`` (SB3's concatenation, then the MLP) or
     ``cnn1d`` (a circular 1D CNN over the scan first; see lim2n.policies.extractors)."""
+    algo: str = "sb3"
+    """Whose SAC trains: ``sb3`` (Stable-Baselines3, torch) or ``sbx`` (SBX, the same
+    algorithm and API in JAX, held to one CPU thread; ``pip install 'lim2n[sbx]'``). SBX
+    flattens a Dict observation into one MLP input, as ``mlp`` does, and has no ``cnn1d``.
+    A saved model is bound to its kind: resume and init_from need the same ``algo``."""
 
     def __post_init__(self) -> None:
         _refuse_huge_ints(self, "sac")
         if self.extractor not in ("mlp", "cnn1d"):
             raise ConfigError(f"sac.extractor must be 'mlp' or 'cnn1d', got {self.extractor!r}")
+        if self.algo not in KINDS:
+            raise ConfigError(
+                f"sac.algo must be {' or '.join(map(repr, KINDS))}, got {self.algo!r}"
+            )
+        if self.algo == "sbx" and self.extractor != "mlp":
+            raise ConfigError(
+                f"sac.extractor: {self.extractor} is a torch extractor, which SBX (sac.algo: "
+                "sbx) cannot use; use extractor: mlp with sbx, or algo: sb3"
+            )
         if not _is_ent_coef(self.ent_coef):
             raise ConfigError(
                 f"sac.ent_coef must be 'auto', 'auto_X' or a number X, with X > 0, "
@@ -130,11 +145,18 @@ class TrainConfig:
     """torch intra-op threads; 1 lets two runs share two cores well."""
     checkpoint_every: int = num(25_000, ge=1, le=MAX_STEPS, unit="env steps")
     """Env steps between checkpoints."""
+    keep_replay_buffers: int = num(0, ge=0, le=1_000_000, unit="checkpoints")
+    """Keep the replay buffers of only this many newest checkpoints (0: all). A resume needs
+    the newest; each is as large as the buffer (about 1 kB a transition)."""
     eval_every: int = num(25_000, ge=0, le=MAX_STEPS, unit="env steps")
     """Env steps between evaluations on held-back seeds (0: none)."""
     eval_episodes: int = num(20, ge=1, le=1_000_000, unit="episodes")
     eval_seed: int = num(100_000, ge=0, le=MAX_SEED)
     """First seed of the held-back evaluation episodes (training uses other seeds)."""
+    eval_env: dict[str, Any] = field(default_factory=dict)
+    """Changes to the env section (nested, as there) for the held-back evaluation only, e.g.
+    ``{world: {generated_share: 1.0, generated_seeds: [1000000, 1001000]}}``: generated
+    homes from a seed range training never draws from."""
     demo_steps: int = num(0, ge=0, le=MAX_STEPS, unit="env steps")
     """Env steps of the constraint-aware planner (:class:`~lim2n.policies.planner.PlannerWithCI`)
     on training episodes, stored in the replay buffer before SAC starts: demonstrations that
@@ -146,8 +168,9 @@ class TrainConfig:
     Demonstrations and the held-out evaluation use the env section as written."""
     init_from: str = ""
     """A model ``.zip`` to start from (fine-tuning): its weights, its SAC settings (the
-    ``sac`` section is then unused) and the replay buffer saved beside it, if any. The run
-    gets its own folder and counts its own steps."""
+    ``sac`` section is then unused, but for ``sac.algo``, which must be the model's kind)
+    and the replay buffer saved beside it, if any. The run gets its own folder and counts
+    its own steps."""
     out_dir: str = "runs"
     run_name: str = ""
     """Run folder name under out_dir; empty: ``sac-<seed>-<timestamp>``."""
@@ -178,6 +201,20 @@ class TrainConfig:
                     f"curriculum[{i}].env changes {', '.join(changed)}; a stage may change only "
                     "what episodes draw, the task, the reward and max_steps"
                 )
+        if self.eval_env:
+            changed = self.env.fixed_changes(self.evaluation_env())
+            if changed:
+                raise ConfigError(
+                    f"eval_env changes {', '.join(changed)}; the evaluation may change only "
+                    "what episodes draw, the task, the reward and max_steps"
+                )
+
+    def evaluation_env(self) -> EnvConfig:
+        """The env of the held-back evaluation: the env section with ``eval_env``."""
+        try:
+            return EnvConfig.load(deep_update(self.env.to_dict(), self.eval_env))
+        except (ConfigError, ValueError) as exc:
+            raise ConfigError(f"eval_env: {exc}") from exc
 
     def stage_env(self, index: int) -> EnvConfig:
         """The env of curriculum stage ``index`` (the env section with its changes)."""
@@ -192,9 +229,12 @@ class TrainConfig:
         return with_overrides(load_config(cls, path), overrides)
 
 
+_KIND_NAMES = {"sb3": "Stable-Baselines3's SAC, torch", "sbx": "SBX's SAC, JAX"}
+
+
 def _policy_kwargs(s: SACConfig) -> dict[str, Any]:
     kwargs: dict[str, Any] = {"net_arch": list(s.net_arch)}
-    if s.extractor != "mlp":
+    if s.extractor != "mlp":  # never with sbx (SACConfig refuses it)
         from lim2n.policies.extractors import EXTRACTORS
 
         kwargs["features_extractor_class"] = EXTRACTORS[s.extractor]
@@ -490,7 +530,15 @@ def train(
         if resume is not None:
             raise ConfigError(f"--resume {resume}: no such checkpoint file")
         raise ConfigError(f"init_from {start}: no such model file; train it first")
-    data = model_zip_data(start, "resume" if resume else "init_from") if start else {}
+    what = "resume" if resume else "init_from"
+    data = model_zip_data(start, what) if start else {}
+    if start is not None and model_kind(data) != cfg.sac.algo:
+        kind = model_kind(data)
+        raise ConfigError(
+            f"{what} {start}: an {kind} model ({_KIND_NAMES[kind]}), but the config says "
+            f"sac.algo: {cfg.sac.algo}; a model is bound to its kind: set sac.algo: {kind}, "
+            "or start a new run without it"
+        )
     changes: dict[str, tuple[Any, Any]] = {}
     previous: dict[str, Any] = {}
     if resume is not None:
@@ -522,7 +570,7 @@ def train(
                 f"init_from {start}: its replay buffer holds rows of {saved_envs} envs; set "
                 f"n_envs: {saved_envs} (got {cfg.n_envs})"
             )
-    sb3 = import_sb3()
+    algo = import_sbx() if cfg.sac.algo == "sbx" else import_sb3()
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
@@ -530,6 +578,7 @@ def train(
         Curriculum,
         EpisodeStatsCallback,
         PeriodicEval,
+        PruneReplayBuffers,
         StopOnRequest,
     )
 
@@ -559,7 +608,7 @@ def train(
                         model.learning_starts = 0
             else:
                 s = cfg.sac
-                model = sb3.SAC(
+                model = algo.SAC(
                     "MultiInputPolicy" if not cfg.env.observation.flatten else "MlpPolicy",
                     env,
                     learning_rate=s.learning_rate,
@@ -570,7 +619,12 @@ def train(
                     train_freq=s.train_freq,
                     gradient_steps=s.gradient_steps,
                     learning_starts=s.learning_starts,
-                    ent_coef=s.ent_coef,
+                    # SBX takes a fixed coefficient only as a float (SB3 as either).
+                    ent_coef=(
+                        float(s.ent_coef)
+                        if s.algo == "sbx" and not s.ent_coef.startswith("auto")
+                        else s.ent_coef
+                    ),
                     policy_kwargs=_policy_kwargs(s),
                     tensorboard_log=str(run_dir / "tb"),
                     seed=cfg.seed,
@@ -589,18 +643,24 @@ def train(
                 save_replay_buffer=True,
             )
             own = [StopOnRequest(stop.requested), checkpoints, EpisodeStatsCallback()]
+            if cfg.keep_replay_buffers:
+                own.append(PruneReplayBuffers(run_dir / "checkpoints", cfg.keep_replay_buffers))
             if cfg.curriculum:
                 stages = [cfg.stage_env(i) for i in range(len(cfg.curriculum))] + [cfg.env]
                 own.append(Curriculum([st.until for st in cfg.curriculum], stages))
             if cfg.eval_every:
                 own.append(
                     PeriodicEval(
-                        cfg.env.to_dict(),
+                        cfg.evaluation_env().to_dict(),
                         run_dir,
                         cfg.eval_every,
                         cfg.eval_episodes,
                         cfg.eval_seed,
                         stop=stop.requested,
+                        # Demonstrations count: they are part of the time to a policy.
+                        wall_offset=float(previous.get("wall_time_s", 0.0))
+                        + float(previous.get("demo_wall_time_s", 0.0))
+                        + float(demos.get("demo_wall_time_s", 0.0)),
                     )
                 )
             t0 = time.time()

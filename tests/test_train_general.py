@@ -1,0 +1,49 @@
+"""Training-config parts for generated homes: the evaluation's own env, pruned replay buffers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from lim2n.config import ConfigError, from_dict
+from lim2n.policies.callbacks import PruneReplayBuffers
+from lim2n.policies.sac import TrainConfig
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+
+
+def test_eval_env_changes_only_the_evaluation() -> None:
+    cfg = from_dict(
+        TrainConfig,
+        {"eval_env": {"world": {"generated_share": 1.0, "generated_seeds": [10**6, 10**6 + 10]}}},
+    )
+    assert cfg.env.world.generated_share == 0.0
+    held = cfg.evaluation_env().world
+    assert held.generated_share == 1.0 and held.generated_seeds == (10**6, 10**6 + 10)
+
+
+def test_eval_env_may_not_change_what_the_policy_is_bound_to() -> None:
+    with pytest.raises(ConfigError, match=r"eval_env changes .*lidar"):
+        from_dict(TrainConfig, {"eval_env": {"lidar": {"num_beams": 180}}})
+    with pytest.raises(ConfigError, match="eval_env"):
+        from_dict(TrainConfig, {"eval_env": {"world": {"generated_seeds": [3, 1]}}})
+
+
+def test_general_config_holds_out_its_evaluation_homes() -> None:
+    cfg = TrainConfig.load(CONFIGS / "sac_general.yaml")
+    lo, hi = cfg.env.world.generated_seeds
+    held_lo, held_hi = cfg.evaluation_env().world.generated_seeds
+    assert hi <= held_lo or held_hi <= lo, "evaluation homes overlap the training homes"
+    assert cfg.env.world.generated_share > 0 and cfg.evaluation_env().world.generated_share == 1
+
+
+def test_prune_keeps_the_newest_replay_buffers(tmp_path: Path) -> None:
+    for steps in (25_000, 50_000, 100_000, 75_000):
+        (tmp_path / f"model_replay_buffer_{steps}_steps.pkl").write_bytes(b"x")
+        (tmp_path / f"model_{steps}_steps.zip").write_bytes(b"x")
+    prune = PruneReplayBuffers(tmp_path, keep=2, every=1)
+    assert prune._on_step()
+    left = sorted(p.name for p in tmp_path.glob("model_replay_buffer_*"))
+    assert left == ["model_replay_buffer_100000_steps.pkl", "model_replay_buffer_75000_steps.pkl"]
+    assert len(list(tmp_path.glob("model_*_steps.zip"))) == 4, "the models stay"
