@@ -47,3 +47,19 @@ def test_prune_keeps_the_newest_replay_buffers(tmp_path: Path) -> None:
     left = sorted(p.name for p in tmp_path.glob("model_replay_buffer_*"))
     assert left == ["model_replay_buffer_100000_steps.pkl", "model_replay_buffer_75000_steps.pkl"]
     assert len(list(tmp_path.glob("model_*_steps.zip"))) == 4, "the models stay"
+
+
+def test_a_resumed_evaluation_keeps_its_grid_and_its_best(tmp_path: Path) -> None:
+    from types import SimpleNamespace
+
+    from lim2n.policies.callbacks import PeriodicEval
+
+    (tmp_path / "eval.csv").write_text(
+        "timesteps,success_rate,collision,alpha,beta,gamma,timeout,eval_s,train_wall_s\n"
+        "25000,0.5,0.1,0,0,0,0,1.0,100.0\n50000,0.4,0.2,0,0,0,0,1.0,200.0\n"
+    )
+    callback = PeriodicEval({}, tmp_path, 25_000, 1, 0)
+    callback.model = SimpleNamespace(num_timesteps=62_500)  # type: ignore[assignment]
+    callback.on_training_start({}, {})
+    assert callback.last == 50_000, "the next evaluation at 75k, not at once"
+    assert callback.best == (0.5, -0.1)

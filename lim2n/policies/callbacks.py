@@ -124,6 +124,16 @@ class PeriodicEval(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._t0 = time.time()
+        # A resumed run evaluates on its own grid of steps, and its best model stays the
+        # best until a later evaluation beats it.
+        if self.every:
+            self.last = self.num_timesteps - self.num_timesteps % self.every
+        path = self.run_dir / "eval.csv"
+        if path.is_file():
+            with path.open(newline="") as fh:
+                rows = list(csv.DictReader(fh))
+            scores = [(float(r["success_rate"]), -float(r["collision"])) for r in rows]
+            self.best = max(scores, default=None)
 
     def _on_step(self) -> bool:
         if self.num_timesteps - self.last < self.every or self.stop():
