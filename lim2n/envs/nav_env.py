@@ -30,7 +30,7 @@ from lim2n.envs.constraints import (
 )
 from lim2n.envs.generator import generate_home
 from lim2n.envs.geometry import point_polygon_distance
-from lim2n.envs.guidance import Guidance, shortest_length
+from lim2n.envs.guidance import Guidance, route_points, shortest_length
 from lim2n.envs.lidar import Lidar
 from lim2n.envs.merged_scan import RegionSet, merge_scan
 from lim2n.envs.observation import build_observation
@@ -254,6 +254,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.crowd = Crowd(cfg.pedestrians)
         self._next_crowd: Crowd | None = None
         """The crowd of a :meth:`reconfigure`, taken at the next reset."""
+        self._task_people: list[PedestrianSpec] = []
+        """People the task adds (a drawn VIP), placed by _reset_crowd before the random ones."""
         self.metadata = {**self.metadata, "render_fps": round(1.0 / cfg.dt)}
         self.goal: FloatArray = np.zeros(2)
         self.scan: FloatArray = np.full(self.lidar.num_beams, cfg.lidar.range_max)
@@ -316,8 +318,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             xy = self._sample_clear_of(given, clearance, "start")
             start = np.array([xy[0], xy[1], rng.uniform(-math.pi, math.pi)])
         self.robot.reset((float(start[0]), float(start[1]), float(start[2])))
-        # People the task adds (a drawn VIP), placed by _reset_crowd before the random ones.
-        self._task_people: list[PedestrianSpec] = []
+        self._task_people = []
         if "mission" in options:
             if "goal" in options:
                 raise OptionError(
@@ -460,8 +461,6 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         """A follow mission and its VIP: 1-2 m from the robot, walking the shortest path to a
         random goal 4 m or more away (not looped) at 0.4-0.7 m/s, a way that keeps 0.3 m off
         the robot's start; None if none fits."""
-        from lim2n.envs.guidance import route_points
-
         rng = self.np_random
         body = self.config.pedestrians.radius + 0.05
         robot = self.robot.position
@@ -622,7 +621,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         """Place the pedestrians: those in ``options["pedestrians"]``, then random ones."""
         raw = options.get("pedestrians") or []
         specs = [_pedestrian(p, f"reset option pedestrians[{i}]") for i, p in enumerate(raw)]
-        specs += getattr(self, "_task_people", [])  # a VIP that _reset_task drew
+        specs += self._task_people  # a VIP that _reset_task drew
         names = {p.id: p.name for p in self.world.map.people}
         try:
             self.crowd.reset(
