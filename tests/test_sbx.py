@@ -100,6 +100,14 @@ def test_sbx_run_writes_its_folder_and_drives_deterministically(
     np.testing.assert_array_equal(deterministic(model)(obs), first)
     result = evaluate(str(run / "model.zip"), episodes=1, seed=0)
     assert result["episodes"] == 1
+    # The hardware bridge and the browser UI load it as they load an SB3 model.
+    from lim2n.hw.controller import load_sb3_policy
+
+    np.testing.assert_array_equal(load_sb3_policy(run / "model.zip")(obs), first)
+    pytest.importorskip("fastapi")
+    from lim2n.ui.app import check_policy
+
+    assert check_policy(str(run / "model.zip")).is_model
 
 
 def test_sbx_resume_goes_on_and_the_kind_is_bound_to_the_model(
