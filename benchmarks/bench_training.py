@@ -4,7 +4,8 @@ Run: ``python benchmarks/bench_training.py [--steps 1500]``. For each setting it
 SAC ([256, 256], batch 256, the configs/sac.yaml env) for ``--steps`` env steps after a
 short warm-up and prints env steps/s and gradient updates/s. ``algo`` is SB3's SAC (torch)
 or SBX's (``pip install sbx-rl``: the same algorithm and API in JAX; skipped when it is not
-installed). JAX is held to one CPU thread, as torch is with ``threads: 1``.
+installed). JAX is held to one CPU thread, as torch is with ``threads: 1``; with
+``--jax-all-cores`` only the SBX rows run, JAX free to use every core.
 """
 
 from __future__ import annotations
@@ -29,12 +30,19 @@ SETTINGS: list[dict[str, Any]] = [
 ]
 
 
-def measure(setting: dict[str, Any], steps: int) -> tuple[float, float] | None:
+def measure(
+    setting: dict[str, Any], steps: int, jax_all_cores: bool = False
+) -> tuple[float, float] | None:
     """(env steps/s, gradient updates/s) of one setting; None when its library is missing."""
     if setting.get("algo", "sb3") == "sbx":
         try:
-            # One XLA CPU thread (set before JAX starts), the like of torch.set_num_threads(1).
-            SAC = import_sbx().SAC
+            if jax_all_cores:
+                import sbx  # JAX's own thread pool: every core the process may use
+
+                SAC = sbx.SAC
+            else:
+                # One XLA CPU thread, the like of torch.set_num_threads(1).
+                SAC = import_sbx().SAC
         except ImportError:
             return None
     else:
@@ -67,12 +75,20 @@ def measure(setting: dict[str, Any], steps: int) -> tuple[float, float] | None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=1500)
+    parser.add_argument(
+        "--jax-all-cores",
+        action="store_true",
+        help="only the SBX rows, with JAX free to use every core (not held to one thread)",
+    )
     args = parser.parse_args()
     head = ("algo", "n_envs", "vec_env", "threads", "train_freq", "env steps/s", "updates/s")
     print("  ".join(f"{h:>11}" for h in head))
     for s in SETTINGS:
-        row = (s.get("algo", "sb3"), s["n_envs"], s["vec_env"], s["threads"], s["train_freq"])
-        got = measure(s, args.steps)
+        if args.jax_all_cores and s.get("algo") != "sbx":
+            continue
+        threads = "all" if args.jax_all_cores else s["threads"]
+        row = (s.get("algo", "sb3"), s["n_envs"], s["vec_env"], threads, s["train_freq"])
+        got = measure(s, args.steps, args.jax_all_cores)
         if got is None:
             print("  ".join(f"{v!s:>11}" for v in row) + "  (pip install sbx-rl)")
             continue
