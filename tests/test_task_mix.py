@@ -48,18 +48,22 @@ def test_follow_share_one_gives_follow_episodes_with_a_walking_vip() -> None:
         assert route and not env.crowd.loops[i]
         assert np.allclose(route[-1], env.goal)
         assert math.dist(route[-1], vip) >= 4.0
-        assert 0.4 <= env.crowd.speeds[i] <= 0.7
+        assert 0.4 <= env.crowd.speeds[i] <= 0.85 * env.config.robot.v_max  # keepable
         # Random walkers come after it, with other ids.
         assert len(env.crowd) == 1 + env.config.pedestrians.count
         assert len(set(env.crowd.ids.tolist())) == len(env.crowd)
         # The robot faces about toward the VIP.
         bearing = math.atan2(vip[1] - robot[1], vip[0] - robot[0])
         assert abs(math.remainder(bearing - env.robot.theta, math.tau)) <= 0.5 + 1e-9
+        walked, last = 0.0, vip
         for _ in range(60):
             _, _, terminated, _, _ = env.step(STILL)
+            here = env.crowd.positions[vip_slot(env)].copy()
+            walked, last = walked + math.dist(here, last), here
             if terminated:  # a walker bumped into the standing robot
                 break
-        assert math.dist(env.crowd.positions[vip_slot(env)], vip) >= 1.0, seed
+        # Walked, if not always ahead: another walker may push it back a step.
+        assert walked >= 1.0, seed
 
 
 def test_guide_share_one_gives_guide_episodes_with_a_reachable_goal() -> None:

@@ -459,8 +459,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self, vip_id: int, others: list[FloatArray]
     ) -> tuple[Mission, PedestrianSpec] | None:
         """A follow mission and its VIP: 1-2 m from the robot, walking the shortest path to a
-        random goal 4 m or more away (not looped) at 0.4-0.7 m/s, a way that keeps 0.3 m off
-        the robot's start; None if none fits."""
+        random goal 4 m or more away (not looped) at 0.4-0.7 m/s but below the robot's top
+        speed (:func:`_vip_pace`), a way that keeps 0.3 m off the robot's start; None if
+        none fits."""
         rng = self.np_random
         body = self.config.pedestrians.radius + 0.05
         robot = self.robot.position
@@ -491,7 +492,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
                 vip,
                 [np.asarray(p, dtype=np.float64) for p in route],
                 policy="orca" if rng.random() < 0.5 else "sfm",
-                speed=float(rng.uniform(0.4, 0.7)),
+                speed=float(rng.uniform(*_vip_pace(self.config.robot.v_max))),
                 loop=False,
             )
             return Mission("follow", vip=vip_id), spec
@@ -1239,6 +1240,13 @@ def _xy_option(value: Any, what: str) -> FloatArray:
 def _check_bool(value: Any, where: str) -> None:
     if not isinstance(value, bool | np.bool_):
         raise OptionError(f"{where}: expected true or false, got {brief(value)}")
+
+
+def _vip_pace(v_max: float) -> tuple[float, float]:
+    """The speed range of a followed VIP: 0.4-0.7 m/s, but at most 85% of the robot's top
+    speed ``v_max`` (else no robot could keep in the band behind it)."""
+    hi = min(0.7, 0.85 * v_max)
+    return min(0.4, 0.8 * hi), hi
 
 
 def _pedestrian(value: Any, where: str) -> PedestrianSpec:
