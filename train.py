@@ -121,7 +121,7 @@ def _configs(args: argparse.Namespace) -> tuple[TrainConfig, TrainConfig]:
         cfg = apply_settings(cfg, [f"env.world.map={json.dumps(map_reference(args.map))}"])
     if args.set:
         try:
-            cfg = apply_settings(cfg, args.set)
+            cfg = apply_settings(cfg, args.set, "setting", "env.pedestrians.count=2")
         except ConfigError as exc:
             raise _Refused(f"--set: {exc}") from None
     return cfg, base

@@ -32,6 +32,7 @@ TASKS: dict[str, dict[str, float] | None] = {
 
 
 def score(checkpoint: str, episodes: int, seed: int, homes_from: int) -> dict[str, Any]:
+    """The summaries of ``checkpoint`` per task (and the mix) in held-out generated homes."""
     trained = run_env_config(checkpoint) or EnvConfig()
     out: dict[str, Any] = {}
     for task, shares in TASKS.items():

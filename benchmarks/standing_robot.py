@@ -85,7 +85,7 @@ def generated(episodes: int, seconds: float) -> None:
             "pedestrians": walkers,
             "constraints": {"probability": 0.0},
             "task": {"follow_share": 0.0, "guide_share": 0.0},
-            "max_steps": max(1, round(seconds / 0.1)),
+            "max_steps": max(1, round(seconds / env_cfg["dt"])),
         }
         env = NavEnv(deep_update(env_cfg, changes))
         still = np.array([-1.0] + [0.0] * (env.action_space.shape[0] - 1))

@@ -281,19 +281,25 @@ def with_overrides(cfg: T, overrides: Mapping[str, Any] | None) -> T:
     return from_dict(type(cfg), data)
 
 
-def apply_settings(cfg: T, settings: Iterable[str]) -> T:
+def apply_settings(
+    cfg: T, settings: Iterable[str], what: str = "env setting", example: str = "pedestrians.count=2"
+) -> T:
     """``cfg`` with dotted ``KEY=VALUE`` settings (values in YAML) applied, checked as
-    strictly as a config file: ``["pedestrians.count=2", "robot.v_max=0.5"]``."""
+    strictly as a config file: ``["pedestrians.count=2", "robot.v_max=0.5"]``. Errors call
+    a setting ``what`` and show ``example``."""
     data = to_dict(cfg)
     for item in settings:
         key, sep, raw = item.partition("=")
         if not sep or not key:
-            raise ConfigError(f"env setting {item!r} is not KEY=VALUE, e.g. pedestrians.count=2")
+            raise ConfigError(f"{what} {item!r} is not KEY=VALUE, e.g. {example}")
         node = data
         *parents, leaf = key.split(".")
         for part in parents:
             if not isinstance(node.get(part), dict):
-                raise ConfigError(f"env setting {key!r}: {part!r} is not a section of the env")
+                raise ConfigError(
+                    f"{what} {key!r}: {part!r} is not a section of the config; a mapping "
+                    "goes in whole, e.g. KEY={a: 1, b: {c: 2}}"
+                )
             node = node[part]
         node[leaf] = yaml.safe_load(raw)
     return from_dict(type(cfg), data)

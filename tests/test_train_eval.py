@@ -231,10 +231,9 @@ def test_curriculum_stages_reconfigure_the_training_envs(tmp_path: Path) -> None
             return True
 
     train(cfg, progress_bar=False, callbacks=[Watch()])
-    # Episodes of 30 steps (60 env steps over the 2 envs): each stage's crowd appears after
-    # the episode running at its start, which keeps its people, the first stage's too.
-    assert seen[0][1] == 4
-    assert all(n == 0 for t, n in seen if 60 <= t <= 80) and any(60 <= t <= 80 for t, _ in seen)
+    # Episodes of 30 steps: each stage's crowd appears after the episode running at its start
+    # (which keeps its people); the first episodes are the first stage's.
+    assert all(n == 0 for t, n in seen if t <= 80)
     assert any(n == 2 for t, n in seen if 110 < t <= 160)
     assert all(n == 4 for t, n in seen if t > 200)
 

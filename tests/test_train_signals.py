@@ -272,6 +272,9 @@ def test_total_steps_zero_is_one_line_without_a_traceback() -> None:
         (["--resume", "README.md"], ["--resume README.md", "not an SB3 model .zip"]),
         (["--map", "nowhere"], ["nowhere"]),
         (["--bogus"], ["unrecognized arguments: --bogus"]),
+        (["--set", "nokey"], ["--set", "'nokey' is not KEY=VALUE", "env.pedestrians.count=2"]),
+        (["--set", "sac.algoo=sbx"], ["--set", "unknown key sac.algoo"]),
+        (["--set", "sac.algo=sbxx"], ["--set", "sac.algo must be 'sb3' or 'sbx'"]),
     ],
 )
 def test_bad_arguments_are_refused_in_one_line_before_training(
@@ -337,3 +340,13 @@ def test_any_count_argument_is_taken_or_refused_in_one_line(option: str, value: 
     else:
         assert_one_line_error(code, err, option)
         assert not seen
+
+
+def test_set_changes_any_key_of_the_run_config(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(ROOT)
+    args = script.build_parser().parse_args(
+        ["--set", "sac.algo=sbx", "--set", "env.pedestrians.count_max=6"]
+    )
+    cfg, base = script._configs(args)
+    assert cfg.sac.algo == "sbx" and cfg.env.pedestrians.count_max == 6
+    assert base.sac.algo == "sb3", "the file's config is as written"

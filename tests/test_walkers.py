@@ -155,3 +155,55 @@ def test_generated_share_zero_leaves_episodes_as_they_were() -> None:
     a, _ = NavEnv().reset(seed=3)
     b, _ = NavEnv({"world": {"generated_share": 0.0}}).reset(seed=3)
     assert all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_an_episode_with_placed_things_stays_on_the_map() -> None:
+    # The options' coordinates are the map's: no generated home under a pinned start.
+    env = NavEnv({"world": {"generated_share": 1.0}})
+    for seed in range(4):
+        env.reset(seed=seed, options={"start": [1.0, 1.0, 0.0]})
+        assert env.world.map.name == "apartment"
+        env.reset(seed=seed)
+        assert env.world.map.name.startswith("gen_")
+
+
+def test_a_reverted_reconfigure_keeps_the_crowd_as_it_was() -> None:
+    env = NavEnv({"pedestrians": {"count": 4}})
+    env.reset(seed=0)
+    env.reconfigure({"pedestrians": {"count": 1}})
+    env.reconfigure({"pedestrians": {"count": 4}})
+    env.reset(seed=1)
+    assert len(env.crowd) == 4
+
+
+def test_following_a_routed_random_walker_ends_at_its_destination() -> None:
+    # Without a route the VIP walks to a random goal in legs; the episode ends at the last.
+    env = NavEnv({"pedestrians": {"count": 0}})
+    vip = {"id": 7, "position": [2.1, 2.2], "speed": 0.5}
+    options = {"start": [1.0, 1.0, 0.0], "mission": {"task": "follow", "vip": 7}}
+    for seed in range(6):
+        env.reset(seed=seed, options={**options, "pedestrians": [vip]})
+        slot = env.crowd.index_of(7)
+        legs = env.crowd.legs[slot]
+        end = legs[-1] if legs else env.crowd.goals[slot]
+        np.testing.assert_array_equal(env.goal, end)
+
+
+def test_a_walker_with_no_goal_left_waits_out_its_timeout() -> None:
+    box = StaticMap.from_dict({"name": "box", "size": [2.0, 2.0], "objects": []})
+    world = World(WorldConfig(num_squares=0, num_segments=0), box)
+    rng = np.random.default_rng(0)
+    world.reset(rng, randomize=False)
+    crowd = Crowd(PedestrianConfig(count=0, goal_timeout=3.0))
+    crowd.reset(rng, world, FAR, [PedestrianSpec.from_dict({"id": 1, "position": [1, 1]}, "p")])
+    calls = 0
+    draw = world.sample_free
+
+    def counting(*args: object, **kwargs: object) -> np.ndarray:
+        nonlocal calls
+        calls += 1
+        return draw(*args, **kwargs)  # type: ignore[arg-type]
+
+    world.sample_free = counting  # type: ignore[method-assign]
+    walk(crowd, world, 50, rng)  # 5 s: no goal 2 m off in a 2 m box
+    assert 1 <= calls <= 2, calls

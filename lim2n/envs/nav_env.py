@@ -478,7 +478,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             if field is None:
                 field = Guidance.for_world(self.world, (), body)
             route = route_points(field, vip, goal)
-            if not route or math.dist(route[-1], vip) < 4.0:
+            if not route:
                 continue
             # A walk that passes the robot's start would be blocked by a robot standing there.
             legs = np.array([vip, *route])
@@ -648,7 +648,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             # Following ends where the VIP is going: its last route point, if it has one.
             slot = self.task.vip_slot
             route = self.crowd.routes[slot]
-            self.goal = np.array(route[-1] if route else self.crowd.goals[slot], dtype=float)
+            legs = self.crowd.legs[slot]  # a routed random goal: its last leg's end
+            end = route[-1] if route else legs[-1] if legs else self.crowd.goals[slot]
+            self.goal = np.array(end, dtype=float)
         self._told = RegionSet.of(self.constraints)
         if self._uses_guidance:
             self.guidance = Guidance.for_world(self.world, self.constraints, self.robot.radius)
@@ -800,7 +802,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self._note_seed()
         if self._next_crowd is not None:
             self.crowd, self._next_crowd = self._next_crowd, None
-        self._pick_world()
+        self._pick_world(options)
         failed: dict[str, int] = {}
         last = ""
         for _ in range(max(1, self.reset_attempts)):
@@ -839,11 +841,13 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         info = self._info(start, dict.fromkeys(self._reward_names(), 0.0))
         return self.observation_type.observe(), info
 
-    def _pick_world(self) -> None:
+    def _pick_world(self, options: dict[str, Any]) -> None:
         """This episode's world: a freshly generated home with probability
-        ``world.generated_share`` (seeded by the episode's generator), else the map's."""
+        ``world.generated_share`` (seeded by the episode's generator), else the map's. An
+        episode whose options place anything (a start, a mission, people, obstacles) is on
+        the map: their coordinates are the map's."""
         cfg = self.config.world
-        if cfg.generated_share <= 0.0:
+        if cfg.generated_share <= 0.0 or set(options) - {"randomize_obstacles"}:
             self.world = self._map_world
             return
         if self.np_random.random() >= cfg.generated_share:
@@ -907,9 +911,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.config = new
         self.world.config = new.world
         self._map_world.config = new.world
-        if new.pedestrians != self.crowd.config:
-            # From the next reset: the episode under way keeps its people (a followed VIP).
-            self._next_crowd = Crowd(new.pedestrians)
+        # From the next reset: the episode under way keeps its people (a followed VIP).
+        same = new.pedestrians == self.crowd.config
+        self._next_crowd = None if same else Crowd(new.pedestrians)
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":

@@ -39,9 +39,9 @@ random pedestrians' ids count on from the largest)."""
 MAX_ROUTE = 1000
 """The most goals a placed pedestrian's route may have."""
 _WALL_SLACK = 1.0
+"""m walked before a grid map's nearby walls are gathered again (see Crowd._walls_near)."""
 _LEG_REACH = 0.25
 """m from the end of a routed leg (not the last) at which a walker turns onto the next."""
-"""m walked before a grid map's nearby walls are gathered again (see Crowd._walls_near)."""
 
 
 @dataclass(frozen=True)
@@ -239,6 +239,8 @@ class Crowd:
         """A steered slot's own walking speed, kept while :meth:`hold` stands it still."""
         self.route_index: np.ndarray = np.zeros(n, dtype=np.int64)
         self.goal_age: FloatArray = np.zeros(n)
+        self.standing: np.ndarray = np.zeros(n, dtype=bool)
+        """Slots with no free goal left (a pocket): they wait out ``goal_timeout``."""
         self.legs: list[list[FloatArray]] = [[] for _ in range(n)]
         """A routeless slot's legs still to walk to its random goal (``route_goals``)."""
         self._field: Guidance | None = None
@@ -404,6 +406,7 @@ class Crowd:
         for name in ("positions", "velocities", "goals", "speeds", "radii", "ids", "is_orca"):
             setattr(self, name, getattr(self, name)[perm])
         self.route_index = self.route_index[perm]
+        self.standing = self.standing[perm]
         self.legs = [self.legs[i] for i in perm]
         self.loops = self.loops[perm]
         self.pinned = self.pinned[perm]
@@ -440,6 +443,7 @@ class Crowd:
         self, rng: np.random.Generator, world: World, i: int, first: bool = False
     ) -> FloatArray:
         self.goal_age[i] = 0.0
+        self.standing[i] = False
         route = self.routes[i]
         if route:
             last = self.route_index[i] == len(route) - 1
@@ -456,6 +460,7 @@ class Crowd:
         except FreeSpaceError:
             # Pushed into a pocket with no goal 2 m off (a cramped map, a wide body): stand
             # here and try again after goal_timeout, rather than end the episode.
+            self.standing[i] = True
             return np.array(self.positions[i], dtype=np.float64)
         if not self.config.route_goals:
             return goal
@@ -543,7 +548,7 @@ class Crowd:
         dist = np.hypot(*(self.goals - self.positions).T)
         # A leg's end is passed close (the next leg starts clear of the corner it turns).
         reach = np.array([_LEG_REACH if legs else cfg.goal_tolerance for legs in self.legs])
-        due = (dist <= reach) | (self.goal_age >= cfg.goal_timeout)
+        due = ((dist <= reach) & ~self.standing) | (self.goal_age >= cfg.goal_timeout)
         for i in np.flatnonzero(due & ~self.pinned):
             # A timed-out leg drops the rest of its route: the way is blocked (a person).
             if self.goal_age[i] >= cfg.goal_timeout:

@@ -375,8 +375,9 @@ class BenchmarkEnv(NavEnv):
             # 90 s: the long tests need more than training's 50 s episodes.
             max_steps=900 if config is None else base.max_steps,
             randomize_obstacles=False,
-            world=replace(base.world, map=sc.map),
-            pedestrians=replace(peds, count=max(0, total - len(sc.pedestrians))),
+            # The scenario's map and head count, whatever a training config drew.
+            world=replace(base.world, map=sc.map, generated_share=0.0),
+            pedestrians=replace(peds, count=max(0, total - len(sc.pedestrians)), count_max=-1),
         )
         super().__init__(cfg, render_mode)
         self.start_jitter = self.test.start_spread if start_jitter is None else start_jitter

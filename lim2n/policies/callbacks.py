@@ -132,7 +132,12 @@ class PeriodicEval(BaseCallback):
         if path.is_file():
             with path.open(newline="") as fh:
                 rows = list(csv.DictReader(fh))
-            scores = [(float(r["success_rate"]), -float(r["collision"])) for r in rows]
+            # Rows past the checkpoint resumed from belong to a future this run left.
+            scores = [
+                (float(r["success_rate"]), -float(r["collision"]))
+                for r in rows
+                if int(r["timesteps"]) <= self.num_timesteps
+            ]
             self.best = max(scores, default=None)
 
     def _on_step(self) -> bool:

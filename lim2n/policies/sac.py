@@ -216,6 +216,14 @@ class TrainConfig:
         except (ConfigError, ValueError) as exc:
             raise ConfigError(f"eval_env: {exc}") from exc
 
+    def env_at(self, steps: int) -> EnvConfig:
+        """The env training plays at ``steps`` env steps: its curriculum stage's, else the
+        env section as written."""
+        for i, stage in enumerate(self.curriculum):
+            if steps < stage.until:
+                return self.stage_env(i)
+        return self.env
+
     def stage_env(self, index: int) -> EnvConfig:
         """The env of curriculum stage ``index`` (the env section with its changes)."""
         try:
@@ -592,7 +600,9 @@ def train(
     with (run_dir / "command.txt").open("a") as fh:
         fh.write(" ".join(sys.argv) + "\n")
     with StopSignals() as stop:
-        env = make_vec_env(cfg)
+        # The first episodes too are the curriculum's (the envs reset when they are built).
+        at = int(data.get("num_timesteps", 0)) if resume is not None else 0
+        env = make_vec_env(replace(cfg, env=cfg.env_at(at)))
         try:
             loaded: dict[str, Any] = {}
             if start is not None:
@@ -606,6 +616,15 @@ def train(
                         # A fine-tune counts its own steps; its buffer is full, so it learns
                         # at once rather than first acting at random for learning_starts.
                         model.learning_starts = 0
+                elif resume is not None:
+                    # Said, not refused: a run may be resumed from an older checkpoint on
+                    # purpose, but learning from an empty buffer is rarely what one meant.
+                    print(
+                        f"train.py: warning: no replay buffer beside {start} ({replay.name}); "
+                        "the run goes on with an empty one (keep_replay_buffers keeps the "
+                        "newest checkpoint's only)",
+                        file=sys.stderr,
+                    )
             else:
                 s = cfg.sac
                 model = algo.SAC(

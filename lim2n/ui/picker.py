@@ -102,6 +102,6 @@ def make_env(c: Choice, policy: PolicyRef) -> NavEnv:
         cfg,
         max_steps=900 if base is None else cfg.max_steps,
         randomize_obstacles=False,
-        world=replace(cfg.world, map=c.map),
+        world=replace(cfg.world, map=c.map, generated_share=0.0),  # the map picked
     )
     return NavEnv(cfg)
