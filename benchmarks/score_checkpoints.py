@@ -1,13 +1,15 @@
 """Score checkpoints on held-out generated homes, per task: the pick of issue 20.
 
 Run: ``python benchmarks/score_checkpoints.py CKPT [CKPT ...] [--episodes 100]
-[--seed 200000] [--homes-from 2000000] [--out scores.json]``. Each checkpoint drives, with
-its own run config's env, ``--episodes`` episodes of each task (goto, follow, guide) in
-generated homes of seeds ``--homes-from``.. (a range neither training, 0..999999, nor the
-periodic evaluation, 1000000.., draws from), and the mix of the three in the run config's
-shares. Printed: success, collisions (with people) and timeouts per task; the JSON keeps the
-summaries. The benchmark's held-out maps are not used: a pick by them would tune on the
-test.
+[--seed 200000] [--homes-from 2000000] [--episodes-of configs/sac_general.yaml]
+[--out scores.json]``. Each checkpoint drives ``--episodes`` episodes of each task (goto,
+follow, guide) in generated homes of seeds ``--homes-from``.. (a range neither training,
+0..999999, nor the periodic evaluation, 1000000.., draws from), and the mix of the three in
+that config's shares. The episodes (walkers, constraints, clutter) are those of the env of
+``--episodes-of``, the same for every checkpoint; the policy's own run config gives only what
+a policy is bound to (control period, robot, lidar, observation), as in the benchmark.
+Printed: success, collisions (with people) per task; the JSON keeps the summaries. The
+benchmark's held-out maps are not used: a pick by them would tune on the test.
 """
 
 from __future__ import annotations
@@ -15,13 +17,14 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from lim2n.bench.policy_eval import evaluate
 from lim2n.config import deep_update
 from lim2n.envs.config import EnvConfig
-from lim2n.policies.sac import run_env_config
+from lim2n.policies.sac import TrainConfig, run_env_config
 
 TASKS: dict[str, dict[str, float] | None] = {
     "goto": {"follow_share": 0.0, "guide_share": 0.0},
@@ -31,9 +34,14 @@ TASKS: dict[str, dict[str, float] | None] = {
 }
 
 
-def score(checkpoint: str, episodes: int, seed: int, homes_from: int) -> dict[str, Any]:
-    """The summaries of ``checkpoint`` per task (and the mix) in held-out generated homes."""
+def score(
+    checkpoint: str, episodes: int, seed: int, homes_from: int, base: EnvConfig
+) -> dict[str, Any]:
+    """The summaries of ``checkpoint`` per task (and the mix) in held-out generated homes,
+    on the episodes of ``base``."""
     trained = run_env_config(checkpoint) or EnvConfig()
+    bound = {k: getattr(trained, k) for k in EnvConfig.POLICY_FIELDS}
+    trained = replace(base, **bound)
     out: dict[str, Any] = {}
     for task, shares in TASKS.items():
         changes: dict[str, Any] = {
@@ -54,12 +62,14 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=200_000)
     parser.add_argument("--homes-from", type=int, default=2_000_000)
+    parser.add_argument("--episodes-of", default="configs/sac_general.yaml")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
+    base = TrainConfig.load(args.episodes_of).env
     scores: dict[str, Any] = {}
     for ckpt in args.checkpoints:
         t0 = time.perf_counter()
-        scores[ckpt] = score(ckpt, args.episodes, args.seed, args.homes_from)
+        scores[ckpt] = score(ckpt, args.episodes, args.seed, args.homes_from, base)
         cells = "  ".join(
             f"{task} {100 * s['success_rate']:3.0f}% ({100 * s['collision']:.0f}% coll, "
             f"{100 * s.get('collision_pedestrian', 0.0):.0f}% people)"
