@@ -139,3 +139,14 @@ def test_rooms_joined_by_a_shortest_path() -> None:
         for spot in spots[1:]:
             length = shortest_length(world, [spots[0], spot], robot_radius=0.3)
             assert np.isfinite(length), (m.name, spot)
+
+
+def test_a_range_closed_by_rounding_is_its_low_end() -> None:
+    # 2.0 m of shared wall less 0.8 m of jambs less a door of 1.2000000000000002 m: a range
+    # below zero by a rounding error stopped a training run; it is the point itself.
+    import numpy as np
+
+    from lim2n.envs.generator import _uniform
+
+    rng = np.random.default_rng(0)
+    assert _uniform(rng, 1.0, 1.0 - 2e-16) == pytest.approx(1.0)

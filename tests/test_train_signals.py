@@ -145,6 +145,12 @@ def test_sigint_saves_the_run_and_prints_how_to_resume(stopped_run: dict[str, An
     assert SAC.load(checkpoint).num_timesteps == steps
     buffer = load_from_pkl(replay_buffer_of(checkpoint))
     assert buffer.pos > 0
+    # Every checkpoint, the one saved on the signal too, has the wall time trained to it.
+    from lim2n.policies.callbacks import checkpoint_time
+
+    times = [checkpoint_time(c) for c in sorted((run / "checkpoints").glob("model_*_steps.zip"))]
+    assert all(t is not None and t >= 0 for t in times)
+    assert checkpoint_time(checkpoint) is not None
     assert not list(run.rglob("*.partial"))
     assert (run / "config.yaml").read_bytes() == stopped_run["config"]
 

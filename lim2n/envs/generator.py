@@ -198,7 +198,9 @@ def _r(x: float) -> float:
 
 
 def _uniform(rng: np.random.Generator, lo: float, hi: float, step: float = 0.05) -> float:
-    return round(float(rng.uniform(lo, hi)) / step) * step
+    # A range closed by rounding (a 2.0 m wall less a door of 1.2000000000000002 m and its
+    # 0.8 m of jambs) is the point ``lo``, not an error mid-training.
+    return round(float(rng.uniform(lo, max(lo, hi))) / step) * step
 
 
 # -- layout -----------------------------------------------------------------------------

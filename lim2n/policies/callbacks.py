@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import time
 from collections import defaultdict, deque
 from collections.abc import Callable
@@ -216,4 +217,43 @@ class PruneReplayBuffers(BaseCallback):
         buffers.sort(key=steps)
         for old in buffers[: -self.keep]:
             old.unlink(missing_ok=True)
+        return True
+
+
+def checkpoint_time(checkpoint: Path) -> float | None:
+    """The wall time trained up to ``checkpoint`` (``model_N_steps.zip``), from the
+    ``model_N_steps.json`` written beside it; None when there is none (an older run)."""
+    path = checkpoint.with_suffix(".json")
+    try:
+        value = json.loads(path.read_text()).get("train_wall_s")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return float(value) if isinstance(value, int | float) else None
+
+
+def write_checkpoint_time(checkpoint: Path, steps: int, wall: float) -> None:
+    """Write ``model_N_steps.json`` beside ``checkpoint``: its steps and the wall time
+    trained so far, which a resume from it counts on from (a crash leaves no meta.json)."""
+    data = {"num_timesteps": steps, "train_wall_s": round(wall, 1)}
+    checkpoint.with_suffix(".json").write_text(json.dumps(data) + "\n")
+
+
+class CheckpointTimes(BaseCallback):
+    """Beside each checkpoint the CheckpointCallback saves (every ``every`` calls), the wall
+    time trained so far: ``offset`` (earlier segments, demonstrations) plus this one's."""
+
+    def __init__(self, folder: Path, every: int, offset: float = 0.0) -> None:
+        super().__init__()
+        self.folder = folder
+        self.every = every
+        self.offset = offset
+        self._t0 = time.time()
+
+    def _on_training_start(self) -> None:
+        self._t0 = time.time()
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.every == 0:
+            path = self.folder / f"model_{self.num_timesteps}_steps.zip"
+            write_checkpoint_time(path, self.num_timesteps, self.offset + time.time() - self._t0)
         return True

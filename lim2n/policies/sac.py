@@ -583,11 +583,14 @@ def train(
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     from lim2n.policies.callbacks import (
+        CheckpointTimes,
         Curriculum,
         EpisodeStatsCallback,
         PeriodicEval,
         PruneReplayBuffers,
         StopOnRequest,
+        checkpoint_time,
+        write_checkpoint_time,
     )
 
     try:
@@ -661,7 +664,19 @@ def train(
                 name_prefix="model",
                 save_replay_buffer=True,
             )
-            own = [StopOnRequest(stop.requested), checkpoints, EpisodeStatsCallback()]
+            # Wall time trained before this segment: at the checkpoint resumed from, or the
+            # run's meta (a run older than the checkpoints' times); demonstrations count.
+            offset = (checkpoint_time(resume) if resume is not None else None) or (
+                float(previous.get("wall_time_s", 0.0))
+                + float(previous.get("demo_wall_time_s", 0.0))
+                + float(demos.get("demo_wall_time_s", 0.0))
+            )
+            own = [
+                StopOnRequest(stop.requested),
+                checkpoints,
+                CheckpointTimes(run_dir / "checkpoints", checkpoints.save_freq, offset),
+                EpisodeStatsCallback(),
+            ]
             if cfg.keep_replay_buffers:
                 own.append(PruneReplayBuffers(run_dir / "checkpoints", cfg.keep_replay_buffers))
             if cfg.curriculum:
@@ -676,10 +691,7 @@ def train(
                         cfg.eval_episodes,
                         cfg.eval_seed,
                         stop=stop.requested,
-                        # Demonstrations count: they are part of the time to a policy.
-                        wall_offset=float(previous.get("wall_time_s", 0.0))
-                        + float(previous.get("demo_wall_time_s", 0.0))
-                        + float(demos.get("demo_wall_time_s", 0.0)),
+                        wall_offset=offset,
                     )
                 )
             t0 = time.time()
@@ -696,10 +708,9 @@ def train(
             stopped: dict[str, str] = {}
             # A signal during the last step stops nothing: the run is complete.
             if stop.received and model.num_timesteps < cfg.total_steps:
-                stopped = {
-                    "stopped_by": stop.received,
-                    "resume_from": str(_save_checkpoint(model, run_dir)),
-                }
+                saved = _save_checkpoint(model, run_dir)
+                write_checkpoint_time(saved, int(model.num_timesteps), offset + time.time() - t0)
+                stopped = {"stopped_by": stop.received, "resume_from": str(saved)}
             with _replacing(run_dir / "model.zip") as fh:
                 model.save(fh)
         finally:
