@@ -17,11 +17,11 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from lim2n.bench.policy_eval import evaluate
+from lim2n.bench.runner import policy_view
 from lim2n.config import deep_update
 from lim2n.envs.config import EnvConfig
 from lim2n.policies.sac import TrainConfig, run_env_config
@@ -39,9 +39,7 @@ def score(
 ) -> dict[str, Any]:
     """The summaries of ``checkpoint`` per task (and the mix) in held-out generated homes,
     on the episodes of ``base``."""
-    trained = run_env_config(checkpoint) or EnvConfig()
-    bound = {k: getattr(trained, k) for k in EnvConfig.POLICY_FIELDS}
-    trained = replace(base, **bound)
+    trained = policy_view(run_env_config(checkpoint) or EnvConfig(), base)
     out: dict[str, Any] = {}
     for task, shares in TASKS.items():
         changes: dict[str, Any] = {

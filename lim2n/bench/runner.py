@@ -134,11 +134,13 @@ def told_options(
     return plan.reset_options()
 
 
-def policy_view(trained: EnvConfig) -> EnvConfig:
-    """The benchmark's env for a policy trained in ``trained``: the policy's control period,
-    robot, lidar and observation layout, and the benchmark's own everything else (the
-    pedestrians' behaviour and the goal tolerance), so every method meets the same people."""
-    return replace(EnvConfig(), **{k: getattr(trained, k) for k in EnvConfig.POLICY_FIELDS})
+def policy_view(trained: EnvConfig, episodes: EnvConfig | None = None) -> EnvConfig:
+    """The env ``episodes`` (default: the benchmark's) for a policy trained in ``trained``:
+    the policy's control period, robot, lidar and observation layout, and everything else
+    ``episodes``' own (the pedestrians' behaviour and the goal tolerance), so every policy
+    meets the same people."""
+    base = EnvConfig() if episodes is None else episodes
+    return replace(base, **{k: getattr(trained, k) for k in EnvConfig.POLICY_FIELDS})
 
 
 def method_policy(method: str, model: str) -> PolicyRef:

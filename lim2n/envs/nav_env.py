@@ -847,10 +847,12 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         episode whose options place anything (a start, a mission, people, obstacles) is on
         the map: their coordinates are the map's."""
         cfg = self.config.world
-        if cfg.generated_share <= 0.0 or set(options) - {"randomize_obstacles"}:
-            self.world = self._map_world
-            return
-        if self.np_random.random() >= cfg.generated_share:
+        # The draw comes last: an episode that cannot be generated draws nothing.
+        if (
+            cfg.generated_share <= 0.0
+            or set(options) - {"randomize_obstacles"}
+            or self.np_random.random() >= cfg.generated_share
+        ):
             self.world = self._map_world
             return
         seed = int(self.np_random.integers(*cfg.generated_seeds))
