@@ -89,10 +89,14 @@ def bench_scans(name: str, segments: np.ndarray, seconds: float) -> dict[str, fl
     return out
 
 
-def bench_env(seconds: float, pedestrians: int, constraints: bool = True) -> dict[str, float]:
+def bench_env(
+    seconds: float, pedestrians: int, constraints: bool = True, shield: bool = False
+) -> dict[str, float]:
     cfg: dict[str, Any] = {"pedestrians": {"count": pedestrians}}
     if not constraints:
         cfg["constraints"] = {"probability": 0.0}
+    if shield:
+        cfg["shield"] = {"enabled": True}
     env = gym.make("lim2n/Nav-v0", config=cfg)
     env.reset(seed=0)
     # Random actions drawn up front: the figure is the env's cost, not the sampler's.
@@ -115,6 +119,7 @@ def bench_env(seconds: float, pedestrians: int, constraints: bool = True) -> dic
     pure = rate(lambda: forward.step(still), seconds)
     length = state["steps"] / max(1, state["episodes"])
     what = "random constraints" if constraints else "no constraints"
+    what += ", people monitor on" if shield else ""
     print(
         f"\nEnv lim2n/Nav-v0 through gym.make, {pedestrians} pedestrians, {what}"
         " (360-beam scan, Dict obs)"
@@ -158,6 +163,16 @@ def main() -> None:
     print(
         "How the step cost grows with pedestrians (step alone): "
         + ", ".join(f"{n}: +{1e6 / e['pure'] - base:.0f} us" for n, e in envs.items() if n)
+    )
+    watched = {n: bench_env(args.seconds, n, shield=True) for n in (4, 10)}
+    plain = {4: envs[4], 10: bench_env(args.seconds, 10)}
+    print(
+        "What the people monitor (shield.enabled) adds to a step (step alone): "
+        + ", ".join(
+            f"{n} pedestrians: +{1e6 / w['pure'] - 1e6 / plain[n]['pure']:.0f} us "
+            f"({plain[n]['pure'] / w['pure']:.2f}x the step time)"
+            for n, w in watched.items()
+        )
     )
 
 

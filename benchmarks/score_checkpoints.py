@@ -2,14 +2,17 @@
 
 Run: ``python benchmarks/score_checkpoints.py CKPT [CKPT ...] [--episodes 100]
 [--seed 200000] [--homes-from 2000000] [--episodes-of configs/sac_general.yaml]
-[--out scores.json]``. Each checkpoint drives ``--episodes`` episodes of each task (goto,
-follow, guide) in generated homes of seeds ``--homes-from``.. (a range neither training,
-0..999999, nor the periodic evaluation, 1000000.., draws from), and the mix of the three in
-that config's shares. The episodes (walkers, constraints, clutter) are those of the env of
-``--episodes-of``, the same for every checkpoint; the policy's own run config gives only what
-a policy is bound to (control period, robot, lidar, observation), as in the benchmark.
-Printed: success, collisions (with people) per task; the JSON keeps the summaries. The
-benchmark's held-out maps are not used: a pick by them would tune on the test.
+[--set KEY=VALUE ...] [--out scores.json]``. Each checkpoint drives ``--episodes``
+episodes of each task (goto, follow, guide) in generated homes of seeds ``--homes-from``..
+(a range neither training, 0..999999, nor the periodic evaluation, 1000000.., draws from),
+and the mix of the three in that config's shares. The episodes (walkers, constraints,
+clutter) are those of the env of ``--episodes-of``, the same for every checkpoint; the
+policy's own run config gives only what a policy is bound to (control period, robot,
+lidar, observation), as in the benchmark. ``--set pedestrians.count_max=0`` changes those
+episodes (here: no walkers), for diagnosis. A built-in policy name (``planner``) scores
+the same episodes, as a reference. Printed: success, collisions (with people) per task;
+the JSON keeps the summaries. The benchmark's held-out maps are not used: a pick by them
+would tune on the test.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from typing import Any
 
 from lim2n.bench.policy_eval import evaluate
 from lim2n.bench.runner import policy_view
-from lim2n.config import deep_update
+from lim2n.config import apply_settings, deep_update
 from lim2n.envs.config import EnvConfig
 from lim2n.policies.sac import TrainConfig, run_env_config
 
@@ -61,9 +64,16 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=200_000)
     parser.add_argument("--homes-from", type=int, default=2_000_000)
     parser.add_argument("--episodes-of", default="configs/sac_general.yaml")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="change the episodes' env setting (repeatable), e.g. pedestrians.count_max=0",
+    )
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
-    base = TrainConfig.load(args.episodes_of).env
+    base = apply_settings(TrainConfig.load(args.episodes_of).env, args.set)
     scores: dict[str, Any] = {}
     for ckpt in args.checkpoints:
         t0 = time.perf_counter()

@@ -39,6 +39,8 @@ INFO_KEYS = {
     "clearance",
     "pose",
     "path_length",
+    "shield_scale",
+    "shield_turn",
     "reward_terms",
     "steps",
 }

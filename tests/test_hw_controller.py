@@ -62,6 +62,27 @@ def test_drives_when_everything_is_fresh_with_training_accelerations() -> None:
     assert cmd.vx == pytest.approx(ctl.adapter.config.robot.v_max)
 
 
+def test_the_people_monitor_slows_the_robot_before_a_person_ahead() -> None:
+    from lim2n.envs.shield import ShieldConfig
+
+    def drive(**cfg: Any) -> list[Any]:
+        ctl = ready(accel_limits=False, **cfg)
+        cmds = []
+        for k in range(1, 4):
+            now = 0.1 * k
+            ctl.on_scan(scan(), now)
+            ctl.on_odometry(Odometry(0.0, 0.0, 0.0, v=0.6), now)
+            ctl.on_persons(Persons(np.array([[0.9, 0.0]]), np.zeros((1, 2)), np.array([7])), now)
+            cmds.append(ctl.tick(now))
+        return cmds
+
+    plain = drive()
+    assert all(c.vx == pytest.approx(0.6) and c.monitor == "" for c in plain)
+    watched = drive(shield=ShieldConfig(enabled=True))
+    assert all(not c.stopped and c.monitor.startswith("people monitor") for c in watched)
+    assert all(c.vx < 0.6 or c.w != 0.0 for c in watched)
+
+
 def test_caps_and_no_ramp() -> None:
     ctl = ready(
         Recorder(np.array([1.0, -1.0])), max_linear=0.2, max_angular=0.5, accel_limits=False

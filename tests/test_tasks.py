@@ -276,6 +276,25 @@ def test_follow_target_sits_behind_vip_at_follow_distance() -> None:
     np.testing.assert_array_equal(env.goal, [8.5, 2.0])  # where the VIP is going
 
 
+def test_follow_lead_puts_the_target_behind_where_the_vip_will_be() -> None:
+    env = make_env(task={"follow_lead": 1.0})
+    options = {"start": [3.0, 2.5, 0.0], "mission": {"task": "follow", "vip": 3}}
+    env.reset(seed=0, options={**options, "pedestrians": [FOLLOW_VIP]})
+    for _ in range(5):  # the VIP gets going
+        env.step(STILL)
+    slot = env.crowd.index_of(3)
+    ahead = env.crowd.positions[slot] + 1.0 * env.crowd.velocities[slot]
+    assert np.hypot(*env.crowd.velocities[slot]) > 0.1
+    away = env.robot.position - ahead
+    expected = ahead + away / np.hypot(*away) * env.config.task.follow_distance
+    np.testing.assert_allclose(env.target, expected)
+    still = make_env(task={"follow_lead": 0.0})
+    still.reset(seed=0, options={**options, "pedestrians": [FOLLOW_VIP]})
+    for _ in range(5):
+        still.step(STILL)
+    assert math.dist(still.target, env.target) > 0.2  # the lead moved it on
+
+
 def test_follow_holds_band_and_completes_when_vip_arrives() -> None:
     env = follow_env()
     lo, hi = env.config.task.follow_band

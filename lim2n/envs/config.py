@@ -11,6 +11,7 @@ from lim2n.envs.constraints import RandomConstraintsConfig
 from lim2n.envs.lidar import LidarConfig
 from lim2n.envs.pedestrians import PedestrianConfig
 from lim2n.envs.robot import RobotConfig
+from lim2n.envs.shield import ShieldConfig
 from lim2n.envs.tasks import TaskConfig
 from lim2n.envs.world import WorldConfig
 
@@ -113,6 +114,8 @@ class EnvConfig:
     reward: RewardConfig = field(default_factory=RewardConfig)
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     render: RenderConfig = field(default_factory=RenderConfig)
+    shield: ShieldConfig = field(default_factory=ShieldConfig)
+    """The people monitor between the policy and the base (:mod:`lim2n.envs.shield`)."""
 
     def __post_init__(self) -> None:
         # Every section checks itself when it is built; this catches one built around its
@@ -170,5 +173,6 @@ SECTIONS: dict[str, type] = {
     "reward": RewardConfig,
     "observation": ObservationConfig,
     "render": RenderConfig,
+    "shield": ShieldConfig,
 }
 """EnvConfig's sections, by their key, and the dataclass each must be."""

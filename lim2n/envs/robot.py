@@ -98,6 +98,14 @@ class UnicycleRobot:
         cfg = self.config
         return cfg.v_min + 0.5 * (a0 + 1.0) * (cfg.v_max - cfg.v_min), 0.0, a1 * cfg.w_max
 
+    def action_of(self, twist: tuple[float, float, float]) -> FloatArray:
+        """The normalised action that asks for the body-frame ``twist`` (vx, vy, w); the
+        inverse of :meth:`twist` inside the limits (``vy`` is ignored: a unicycle has none)."""
+        cfg = self.config
+        a0 = 2.0 * (twist[0] - cfg.v_min) / (cfg.v_max - cfg.v_min) - 1.0
+        out: FloatArray = np.clip(np.array([a0, twist[2] / cfg.w_max]), -1.0, 1.0)
+        return out
+
     def reset(self, pose: tuple[float, float, float]) -> None:
         """Place the robot at rest at ``pose``."""
         self.x, self.y, self.theta = (float(p) for p in pose)
@@ -145,6 +153,14 @@ class HolonomicRobot(UnicycleRobot):
             a1 * cfg.vy_max,
             a2 * cfg.w_max,
         )
+
+    def action_of(self, twist: tuple[float, float, float]) -> FloatArray:
+        cfg = self.config
+        a0 = 2.0 * (twist[0] - cfg.v_min) / (cfg.v_max - cfg.v_min) - 1.0
+        out: FloatArray = np.clip(
+            np.array([a0, twist[1] / cfg.vy_max, twist[2] / cfg.w_max]), -1.0, 1.0
+        )
+        return out
 
     def step(self, action: FloatArray, dt: float) -> None:
         a = np.asarray(action, dtype=np.float64).reshape(-1)

@@ -46,6 +46,11 @@ class TaskConfig:
     """Robot–VIP centre distance that counts as following well."""
     follow_distance: float = num(1.1, gt=0, le=20.0, unit="m")
     """Where g^t sits behind the VIP, along the line from the VIP to the robot."""
+    follow_lead: float = num(1.0, ge=0, le=10.0, unit="s")
+    """g^t sits behind where the VIP will be in this many seconds at its current velocity:
+    a robot that slows as it nears its goal then keeps the distance behind a walking VIP
+    instead of lagging out of the band (0: behind where the VIP is, the old g^t; in
+    unseen generated homes 1 s took following from 6% to 26% success, docs/training.md)."""
     follow_success_fraction: float = num(0.6, gt=0, le=1.0)
     """Share of steps in the band a following episode needs to succeed."""
     vip_arrival: float = num(0.6, gt=0, le=10.0, unit="m")
@@ -213,6 +218,9 @@ class Following(TaskMode):
     @property
     def target(self) -> FloatArray:
         vip = self.vip_position()
+        lead = self.config.follow_lead
+        if lead > 0.0 and self.vip_slot >= 0:
+            vip = vip + lead * np.asarray(self.env.crowd.velocities[self.vip_slot], np.float64)
         away = self.env.robot.position - vip
         d = float(np.hypot(*away))
         if d < 1e-9:

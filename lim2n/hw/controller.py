@@ -26,7 +26,7 @@ import logging
 import math
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -34,6 +34,7 @@ import numpy as np
 
 from lim2n.config import num, validate
 from lim2n.envs.constraints import Mission
+from lim2n.envs.shield import ShieldConfig, shield_state
 from lim2n.envs.static_map import StaticMap
 from lim2n.errors import InputError
 from lim2n.hw.messages import Odometry, Persons, map_from_msg
@@ -101,6 +102,10 @@ class ControllerConfig:
     this long (a restarted simulator or bag)."""
     persons_frame: Frame = "robot"
     """Frame of the tracked persons: ``robot`` or ``odom``."""
+    shield: ShieldConfig = field(default_factory=ShieldConfig)
+    """The people monitor (:mod:`lim2n.envs.shield`) on the tracked persons and the scan:
+    it slows or turns the policy's command aside before a person comes too close. Off here,
+    the model's run config decides (its ``shield`` section: on if it trained with it)."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -131,6 +136,8 @@ class Command:
     safety: str = ""
     """Why the safety stop zeroed the linear speed of this driving command (empty: it did
     not); the turn is the policy's."""
+    monitor: str = ""
+    """What the people monitor changed in this driving command (empty: nothing)."""
 
     @property
     def stopped(self) -> bool:
@@ -435,12 +442,22 @@ class BridgeController:
             return stop(f"policy failed: {exc!r}")
         if action.shape != a.action_space.shape or not np.all(np.isfinite(action)):
             return stop(f"policy gave a bad action {action.tolist()}")
-        vx, vy, w = self._limit(*a.robot.twist(action), now)
+        twist = a.robot.twist(action)
+        shield = cfg.shield if cfg.shield.enabled else a.config.shield
+        monitor = ""
+        if shield.enabled and len(a.crowd):
+            twist, scale, turned = shield_state(shield, a, twist, 1.0 / cfg.rate_hz)
+            if turned:
+                monitor = f"people monitor: speed x{scale:g}, turning {twist[2]:+.2f} rad/s"
+            elif scale < 1.0:
+                monitor = f"people monitor: speed x{scale:g}"
+        vx, vy, w = self._limit(*twist, now)
         why, near = self.safety.check(vx, vy, res.raw_ranges, res.raw_angles, res.raw_invalid)
         if why:
             self.warn("safety", f"{why} (nearest {near:.2f} m): linear speed zeroed", now)
             vx = vy = 0.0
-        return Command(vx, vy, w, "", tuple(float(v) for v in action), target, why)
+        action_used = tuple(float(v) for v in action)
+        return Command(vx, vy, w, "", action_used, target, why, monitor)
 
     def _untrusted(self) -> str:
         """Why the last scan is not trusted (empty: it is)."""

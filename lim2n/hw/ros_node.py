@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from lim2n.config import ConfigError, from_dict, validate
+from lim2n.envs.shield import ShieldConfig
 from lim2n.errors import InputError
 from lim2n.hw.controller import (
     STAMP_CHECKS,
@@ -132,6 +133,9 @@ class NodeParams:
     goal: list[float] = field(default_factory=list)
     """Optional ``[x, y]`` (map frame): start with a goto mission to it."""
     torch_threads: int = 1
+    people_monitor: bool = False
+    """Run the people monitor (lim2n.envs.shield, its default settings) on the tracked
+    persons; off, the model's run config decides (on if it trained with one)."""
 
     def __post_init__(self) -> None:
         validate(self, "ros parameter")
@@ -169,9 +173,10 @@ class NodeParams:
         shared = {
             f.name: getattr(self, f.name)
             for f in dataclasses.fields(ControllerConfig)
-            if f.name != "persons_frame"
+            if f.name not in ("persons_frame", "shield")
         }
-        return ControllerConfig(**shared, persons_frame=frame)
+        shield = ShieldConfig(enabled=self.people_monitor)
+        return ControllerConfig(**shared, persons_frame=frame, shield=shield)
 
     def build_controller(
         self, logger: Any = None, stamp_clock: Callable[[], float] | None = None

@@ -1,0 +1,139 @@
+"""The people monitor (lim2n.envs.shield): what it lets through, and the env running it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lim2n.config import ConfigError
+from lim2n.envs.nav_env import NavEnv
+from lim2n.envs.robot import RobotConfig, make_robot
+from lim2n.envs.shield import ShieldConfig, candidates, predict, shield_command
+
+ROBOT = RobotConfig()
+ON = ShieldConfig(enabled=True)
+NOBODY = np.zeros((0, 2))
+
+
+def monitor(command, people_xy, people_v, velocity=(0.6, 0.0, 0.0), scan=NOBODY, cfg=ON):
+    people_xy = np.asarray(people_xy, float).reshape(-1, 2)
+    return shield_command(
+        cfg,
+        ROBOT,
+        (0.0, 0.0, 0.0),
+        velocity,
+        command,
+        people_xy,
+        np.asarray(people_v, float).reshape(-1, 2),
+        np.full(len(people_xy), 0.25),
+        scan,
+        0.1,
+    )
+
+
+def test_config_is_checked():
+    with pytest.raises(ConfigError, match="fastest first"):
+        ShieldConfig(scales=(0.5, 1.0))
+    with pytest.raises(ConfigError, match=r"in \[0, 1\]"):
+        ShieldConfig(scales=(1.5, 0.0))
+    with pytest.raises(ConfigError, match=r"fractions of robot\.w_max"):
+        ShieldConfig(turns=(2.0,))
+    with pytest.raises(ConfigError, match=r"shield\.horizon"):
+        ShieldConfig(horizon=-1.0)
+
+
+def test_nobody_about_or_out_of_the_way_changes_nothing():
+    assert monitor((0.6, 0.0, 0.3), NOBODY, NOBODY) == ((0.6, 0.0, 0.3), 1.0, False)
+    # A person 3 m to the side, walking away: the command goes through as it is.
+    assert monitor((0.6, 0.0, 0.0), [[0.0, 3.0]], [[0.0, 0.5]]) == ((0.6, 0.0, 0.0), 1.0, False)
+    # A person ahead walking away faster than the robot drives.
+    assert monitor((0.6, 0.0, 0.0), [[1.0, 0.0]], [[1.0, 0.0]])[1:] == (1.0, False)
+
+
+def test_a_person_in_the_way_slows_or_turns_the_robot():
+    command, scale, turned = monitor((0.6, 0.0, 0.0), [[1.2, 0.0]], [[0.0, 0.0]])
+    assert (scale < 1.0) or turned
+    # Whatever it picked keeps the margin over the horizon.
+    path = predict(ROBOT, (0.0, 0.0, 0.0), (0.6, 0.0, 0.0), np.array([command]), 15, 0.1)
+    assert np.hypot(path[0, :, 0] - 1.2, path[0, :, 1]).min() - 0.45 >= ON.margin
+
+
+def test_only_slowing_when_turns_are_off():
+    cfg = ShieldConfig(enabled=True, turns=())
+    command, scale, turned = monitor((0.6, 0.0, 0.4), [[1.2, 0.0]], [[0.0, 0.0]], cfg=cfg)
+    assert not turned and scale < 1.0
+    assert command == pytest.approx((0.6 * scale, 0.0, 0.4))  # the policy's turn rate kept
+
+
+def test_a_turn_aside_must_keep_off_the_scan():
+    # A person ahead and a wall of scan points all along the left: no turn to the left.
+    wall = np.stack([np.linspace(-1, 3, 81), np.full(81, 0.45)], 1)
+    command, _, turned = monitor((0.6, 0.0, 0.0), [[1.0, 0.0]], [[0.0, 0.0]], scan=wall)
+    if turned:
+        assert command[2] <= 0.0
+
+
+def test_a_person_closing_from_behind_does_not_freeze_the_robot():
+    # Nothing keeps the margin; stopping is the worst choice, so the robot keeps moving.
+    _, scale, _ = monitor((0.6, 0.0, 0.0), [[-0.6, 0.0]], [[1.2, 0.0]])
+    assert scale > 0.0
+
+
+def test_candidates_start_with_the_policys_turn_rate():
+    rows, scales = candidates(ON, ROBOT, (0.4, 0.0, 0.2))
+    own = len(ON.scales)
+    assert rows[:own].tolist() == [[0.4 * s, 0.0, 0.2] for s in ON.scales]
+    assert scales[:own].tolist() == list(ON.scales)
+    moving = [s for s in ON.scales if s > 0]
+    assert len(rows) == own + len(ON.turns) * len(moving)
+    assert rows[own].tolist() == [moving[0] * ROBOT.v_max, 0.0, ON.turns[0] * ROBOT.w_max]
+
+
+@pytest.mark.parametrize("kind", ["unicycle", "holonomic"])
+def test_action_of_inverts_twist(kind):
+    robot = make_robot(RobotConfig(kind=kind, v_min=-0.3))
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        a = rng.uniform(-1, 1, robot.action_space().shape)
+        assert robot.action_of(robot.twist(a)) == pytest.approx(a)
+
+
+def _head_on(shield: bool) -> tuple[bool, list[dict]]:
+    env = NavEnv(
+        {
+            "randomize_obstacles": False,
+            "pedestrians": {"count": 0},
+            "shield": {"enabled": shield},
+        }
+    )
+    env.reset(
+        seed=0,
+        options={
+            "start": [2.6, 2.0, 0.0],
+            "goal": [6.0, 2.0],
+            "pedestrians": [{"id": 1, "position": [3.9, 2.0], "speed": 0.0}],
+        },
+    )
+    infos = []
+    for _ in range(40):
+        _, _, terminated, truncated, info = env.step(np.array([1.0, 0.0]))  # full ahead
+        infos.append(info)
+        if terminated or truncated:
+            break
+    return infos[-1]["collision_pedestrian"], infos
+
+
+def test_the_env_keeps_a_robot_driving_at_a_person_off_them():
+    hit, infos = _head_on(shield=False)
+    assert hit  # without the monitor, full ahead meets the person
+    assert all(i["shield_scale"] == 1.0 and i["shield_turn"] == 0.0 for i in infos)
+    hit, infos = _head_on(shield=True)
+    assert not hit
+    assert any(i["shield_scale"] < 1.0 or i["shield_turn"] != 0.0 for i in infos)
+
+
+def test_a_bad_action_is_still_refused_with_the_monitor_on():
+    env = NavEnv({"pedestrians": {"count": 2}, "shield": {"enabled": True}})
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan, 0.0]))
