@@ -98,6 +98,11 @@ def _add_sketch_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
     )
     ui.add_argument("--backend", default="rules", help="lim2n.llm parser backend (default: rules)")
     ui.add_argument(
+        "--people-monitor",
+        action="store_true",
+        help="slow or turn the policy's command aside before a person comes too close",
+    )
+    ui.add_argument(
         "--allow-host",
         action="append",
         default=[],

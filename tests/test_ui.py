@@ -18,7 +18,7 @@ from fastapi.testclient import TestClient
 from lim2n.ui.app import build
 from lim2n.ui.config import UIConfig
 from lim2n.ui.episode import Episode
-from lim2n.ui.picker import choice
+from lim2n.ui.picker import FREE, choice
 from lim2n.ui.told import tell
 
 CARPET = [[1.6, 3.5], [3.6, 3.5], [3.6, 4.9], [1.6, 4.9]]
@@ -269,6 +269,21 @@ def test_episode_manual_speed_is_real_time() -> None:
     env = make_env(c, PolicyRef("planner"))
     ep = Episode(env, told, None, seed=0, speed=0.0, driver="manual")
     assert ep.speed == 1.0
+
+
+def test_people_monitor_switches_the_shield_on_for_free_runs_and_scenarios() -> None:
+    from lim2n.policies.registry import PolicyRef
+    from lim2n.ui.picker import make_env
+
+    for entry in ("static/1", "crowd/5"):
+        c = choice(entry)
+        plain = make_env(c, PolicyRef("planner"))
+        watched = make_env(c, PolicyRef("planner"), people_monitor=True)
+        assert not plain.config.shield.enabled and watched.config.shield.enabled
+        # Nothing else changes: the scenario's episode length stays its own.
+        assert watched.config.max_steps == plain.config.max_steps
+    free = make_env(choice(FREE, "apartment"), PolicyRef("planner"), people_monitor=True)
+    assert free.config.shield.enabled
 
 
 # -- voice ------------------------------------------------------------------------------------

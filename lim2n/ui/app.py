@@ -179,11 +179,11 @@ def check_backend(name: str) -> None:
         raise ConfigError(f"UIConfig.backend: {name!r} is not one of {', '.join(known)}")
 
 
-def _warm(free: Choice, policy: PolicyRef) -> None:
+def _warm(free: Choice, policy: PolicyRef, people_monitor: bool) -> None:
     """One reset and one step of a free run, so the first run's click does not wait for the
     compiled parts (lidar, crowd) to be compiled."""
     try:
-        env = make_env(free, policy)
+        env = make_env(free, policy, people_monitor)
         obs, _ = env.reset(seed=0)
         env.step(policy.make(env)(obs))
         env.close()
@@ -215,11 +215,11 @@ def create_app(
     check_backend(cfg.backend)
     free = choice(FREE, cfg.map)
     try:
-        make_env(free, policy).close()
+        make_env(free, policy, cfg.people_monitor).close()
     except (InputError, ValueError) as exc:
         raise ConfigError(f"UIConfig.map: no free run can be made on {cfg.map}: {exc}") from exc
     if warm:
-        _warm(free, policy)
+        _warm(free, policy, cfg.people_monitor)
     parse_fn: ParseFn = parse or _default_parse
     transcribe_fn: TranscribeFn = transcribe or _default_transcribe
     runs = Runs(cfg.max_runs, cfg.claim_seconds)
@@ -372,7 +372,7 @@ def create_app(
 
     def _start(c: Choice, told: Told, body: RunBody) -> Episode:
         try:
-            env = make_env(c, policy)
+            env = make_env(c, policy, cfg.people_monitor)
             act = None if body.driver == "manual" else policy.make(env)
             return Episode(env, told, act, body.seed, body.speed, body.driver)
         except (InputError, ValueError) as exc:

@@ -29,7 +29,11 @@ def ui_command(args: argparse.Namespace) -> int:
     hosts = tuple(getattr(args, "allow_host", None) or ())
     try:
         config = UIConfig(
-            map=args.map, policy=args.policy, backend=args.backend, allowed_hosts=hosts
+            map=args.map,
+            policy=args.policy,
+            backend=args.backend,
+            allowed_hosts=hosts,
+            people_monitor=bool(getattr(args, "people_monitor", False)),
         )
     except InputError as exc:
         message = one_line(str(exc)).replace("UIConfig.allowed_hosts", "--allow-host")

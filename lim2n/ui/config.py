@@ -48,6 +48,9 @@ class UIConfig:
     ``gap``, ``random``, or an SB3 SAC ``.zip``."""
     backend: str = "rules"
     """``lim2n.llm`` parser backend."""
+    people_monitor: bool = False
+    """Run the people monitor (:mod:`lim2n.envs.shield`) between the policy and the robot,
+    whatever the policy's run config says."""
     pixels_per_metre: int = num(60, ge=10, le=200, unit="px/m")
     """Scale of the map picture."""
     max_picture_side: int = num(4000, ge=200, le=16000, unit="px")

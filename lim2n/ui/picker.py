@@ -92,16 +92,19 @@ def choice(choice_id: str, free_map: str = DEFAULT_MAP) -> Choice:
     raise PlanError(f"unknown scenario {choice_id!r}; choose one of {known}")
 
 
-def make_env(c: Choice, policy: PolicyRef) -> NavEnv:
-    """The env of one picker entry: the benchmark test, or the bare map for a free run."""
+def make_env(c: Choice, policy: PolicyRef, people_monitor: bool = False) -> NavEnv:
+    """The env of one picker entry: the benchmark test, or the bare map for a free run;
+    ``people_monitor`` switches the people monitor on (:mod:`lim2n.envs.shield`)."""
     base = policy.env_config()
+    monitor = ("shield.enabled=true",) if people_monitor else ()
     if c.scenario is not None:
-        return BenchmarkEnv(scenario=c.scenario, test=c.test or "1", config=base)
+        return BenchmarkEnv(scenario=c.scenario, test=c.test or "1", config=base, settings=monitor)
     cfg = base or EnvConfig()
     cfg = replace(
         cfg,
         max_steps=900 if base is None else cfg.max_steps,
         randomize_obstacles=False,
         world=replace(cfg.world, map=c.map, generated_share=0.0),  # the map picked
+        shield=replace(cfg.shield, enabled=cfg.shield.enabled or people_monitor),
     )
     return NavEnv(cfg)
