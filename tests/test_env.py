@@ -39,8 +39,8 @@ INFO_KEYS = {
     "clearance",
     "pose",
     "path_length",
-    "shield_scale",
-    "shield_turn",
+    "shield",
+    "executed_action",
     "reward_terms",
     "steps",
 }

@@ -79,8 +79,19 @@ def test_the_people_monitor_slows_the_robot_before_a_person_ahead() -> None:
     plain = drive()
     assert all(c.vx == pytest.approx(0.6) and c.monitor == "" for c in plain)
     watched = drive(shield=ShieldConfig(enabled=True))
-    assert all(not c.stopped and c.monitor.startswith("people monitor") for c in watched)
+    assert all(not c.stopped and c.monitor.startswith("people monitor ") for c in watched)
+    assert "the policy asked 0.60 m/s" in watched[0].monitor
     assert all(c.vx < 0.6 or c.w != 0.0 for c in watched)
+
+
+def test_a_shield_that_is_no_shield_config_is_refused() -> None:
+    from lim2n.hw.observation import BridgeError
+
+    with pytest.raises(BridgeError, match="expected a ShieldConfig"):
+        ControllerConfig(shield={"enabled": True})  # type: ignore[arg-type]
+    from lim2n.config import from_dict
+
+    assert from_dict(ControllerConfig, {"shield": {"enabled": True}}).shield.enabled
 
 
 def test_caps_and_no_ramp() -> None:

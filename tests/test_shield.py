@@ -32,10 +32,18 @@ def monitor(command, people_xy, people_v, velocity=(0.6, 0.0, 0.0), scan=NOBODY,
 
 
 def test_config_is_checked():
-    with pytest.raises(ConfigError, match="fastest first"):
+    with pytest.raises(ConfigError, match="start at 1"):
         ShieldConfig(scales=(0.5, 1.0))
+    with pytest.raises(ConfigError, match="start at 1"):
+        ShieldConfig(scales=(0.5, 0.0))  # without 1, anyone anywhere would slow the robot
+    with pytest.raises(ConfigError, match="start at 1"):
+        ShieldConfig(scales=(1.0, 1.0))
     with pytest.raises(ConfigError, match=r"in \[0, 1\]"):
         ShieldConfig(scales=(1.5, 0.0))
+    with pytest.raises(ConfigError, match="expected a list of numbers"):
+        ShieldConfig(scales=0.5)
+    with pytest.raises(ConfigError, match="expected a list of numbers"):
+        ShieldConfig(turns=("left",))
     with pytest.raises(ConfigError, match=r"fractions of robot\.w_max"):
         ShieldConfig(turns=(2.0,))
     with pytest.raises(ConfigError, match=r"shield\.horizon"):
@@ -43,16 +51,16 @@ def test_config_is_checked():
 
 
 def test_nobody_about_or_out_of_the_way_changes_nothing():
-    assert monitor((0.6, 0.0, 0.3), NOBODY, NOBODY) == ((0.6, 0.0, 0.3), 1.0, False)
+    assert monitor((0.6, 0.0, 0.3), NOBODY, NOBODY) == ((0.6, 0.0, 0.3), "")
     # A person 3 m to the side, walking away: the command goes through as it is.
-    assert monitor((0.6, 0.0, 0.0), [[0.0, 3.0]], [[0.0, 0.5]]) == ((0.6, 0.0, 0.0), 1.0, False)
+    assert monitor((0.6, 0.0, 0.0), [[0.0, 3.0]], [[0.0, 0.5]]) == ((0.6, 0.0, 0.0), "")
     # A person ahead walking away faster than the robot drives.
-    assert monitor((0.6, 0.0, 0.0), [[1.0, 0.0]], [[1.0, 0.0]])[1:] == (1.0, False)
+    assert monitor((0.6, 0.0, 0.0), [[1.0, 0.0]], [[1.0, 0.0]])[1] == ""
 
 
 def test_a_person_in_the_way_slows_or_turns_the_robot():
-    command, scale, turned = monitor((0.6, 0.0, 0.0), [[1.2, 0.0]], [[0.0, 0.0]])
-    assert (scale < 1.0) or turned
+    command, did = monitor((0.6, 0.0, 0.0), [[1.2, 0.0]], [[0.0, 0.0]])
+    assert did in ("slowed", "turned")
     # Whatever it picked keeps the margin over the horizon.
     path = predict(ROBOT, (0.0, 0.0, 0.0), (0.6, 0.0, 0.0), np.array([command]), 15, 0.1)
     assert np.hypot(path[0, :, 0] - 1.2, path[0, :, 1]).min() - 0.45 >= ON.margin
@@ -60,23 +68,39 @@ def test_a_person_in_the_way_slows_or_turns_the_robot():
 
 def test_only_slowing_when_turns_are_off():
     cfg = ShieldConfig(enabled=True, turns=())
-    command, scale, turned = monitor((0.6, 0.0, 0.4), [[1.2, 0.0]], [[0.0, 0.0]], cfg=cfg)
-    assert not turned and scale < 1.0
-    assert command == pytest.approx((0.6 * scale, 0.0, 0.4))  # the policy's turn rate kept
+    command, did = monitor((0.6, 0.0, 0.4), [[1.2, 0.0]], [[0.0, 0.0]], cfg=cfg)
+    assert did == "slowed" and command[0] < 0.6
+    assert command[1:] == (0.0, 0.4)  # the policy's turn rate kept
 
 
-def test_a_turn_aside_must_keep_off_the_scan():
-    # A person ahead and a wall of scan points all along the left: no turn to the left.
-    wall = np.stack([np.linspace(-1, 3, 81), np.full(81, 0.45)], 1)
-    command, _, turned = monitor((0.6, 0.0, 0.0), [[1.0, 0.0]], [[0.0, 0.0]], scan=wall)
-    if turned:
-        assert command[2] <= 0.0
+def test_a_turn_aside_keeps_off_the_scan_and_away_from_the_person():
+    # A person walking at the robot head-on: stopping is not enough, it steps aside.
+    ahead, coming = [[1.5, 0.0]], [[-1.0, 0.0]]
+    command, did = monitor((0.6, 0.0, 0.0), ahead, coming)
+    assert did == "turned" and command[2] != 0.0
+    # With a wall of scan points all along the right, it turns left.
+    right = np.stack([np.linspace(-1, 3, 81), np.full(81, -0.45)], 1)
+    command, did = monitor((0.6, 0.0, 0.0), ahead, coming, scan=right)
+    assert did == "turned" and command[2] > 0.0
+    # With the wall on the left, right.
+    command, did = monitor((0.6, 0.0, 0.0), ahead, coming, scan=right * [1, -1])
+    assert did == "turned" and command[2] < 0.0
+    # A person ahead and a little to the left: the turn is to the right, away from them.
+    command, did = monitor((0.6, 0.0, 0.0), [[1.5, 0.2]], coming)
+    assert did == "turned" and command[2] < 0.0
 
 
 def test_a_person_closing_from_behind_does_not_freeze_the_robot():
     # Nothing keeps the margin; stopping is the worst choice, so the robot keeps moving.
-    _, scale, _ = monitor((0.6, 0.0, 0.0), [[-0.6, 0.0]], [[1.2, 0.0]])
-    assert scale > 0.0
+    command, _ = monitor((0.6, 0.0, 0.0), [[-0.6, 0.0]], [[1.2, 0.0]])
+    assert command[0] > 0.0
+
+
+def test_non_finite_people_are_refused_not_passed_as_safe():
+    with pytest.raises(ValueError, match="people velocities must be finite"):
+        monitor((0.6, 0.0, 0.0), [[0.8, 0.0]], [[np.nan, 0.0]])
+    with pytest.raises(ValueError, match="people positions must be finite"):
+        monitor((0.6, 0.0, 0.0), [[np.inf, 0.0]], [[0.0, 0.0]])
 
 
 def test_candidates_start_with_the_policys_turn_rate():
@@ -126,10 +150,13 @@ def _head_on(shield: bool) -> tuple[bool, list[dict]]:
 def test_the_env_keeps_a_robot_driving_at_a_person_off_them():
     hit, infos = _head_on(shield=False)
     assert hit  # without the monitor, full ahead meets the person
-    assert all(i["shield_scale"] == 1.0 and i["shield_turn"] == 0.0 for i in infos)
+    assert all(i["shield"] == "" for i in infos)
+    assert infos[0]["executed_action"] == [1.0, 0.0]
     hit, infos = _head_on(shield=True)
     assert not hit
-    assert any(i["shield_scale"] < 1.0 or i["shield_turn"] != 0.0 for i in infos)
+    changed = [i for i in infos if i["shield"]]
+    assert changed and all(i["executed_action"] != [1.0, 0.0] for i in changed)
+    assert all(i["executed_action"] == [1.0, 0.0] for i in infos if not i["shield"])
 
 
 def test_a_bad_action_is_still_refused_with_the_monitor_on():

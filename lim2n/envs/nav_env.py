@@ -255,10 +255,11 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.crowd = Crowd(cfg.pedestrians)
         self._next_crowd: Crowd | None = None
         """The crowd of a :meth:`reconfigure`, taken at the next reset."""
-        self.shield_scale = 1.0
-        """The speed scale the people monitor let through this step (1: untouched)."""
-        self.shield_turn = 0.0
-        """The turn rate in rad/s the people monitor commanded this step (0: the policy's)."""
+        self.shield = ""
+        """What the people monitor did to this step's command: "", "slowed" or "turned"."""
+        self.executed_action: list[float] = []
+        """The normalised action the base got this step (the policy's, or the monitor's; empty
+        after a reset)."""
         self._task_people: list[PedestrianSpec] = []
         """People the task adds (a drawn VIP), placed by _reset_crowd before the random ones."""
         self.metadata = {**self.metadata, "render_fps": round(1.0 / cfg.dt)}
@@ -837,7 +838,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             raise ResetError(self._reset_failure(failed, last))
         self._reset_mode()
         self.steps = 0
-        self.shield_scale, self.shield_turn = 1.0, 0.0
+        self.shield, self.executed_action = "", []  # no action yet
         self.trail = [(self.robot.x, self.robot.y)]
         self.path_length = 0.0
         self.scan = self._sense()
@@ -865,10 +866,11 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.world = World(cfg, generate_home(seed))
 
     def step(self, action: Array) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        self.shield_scale, self.shield_turn = 1.0, 0.0
+        self.shield = ""
         if self.config.shield.enabled:
             action = self._shielded(action)
         self.robot.step(action, self.config.dt)
+        self.executed_action = [float(a) for a in np.asarray(action).reshape(-1)]
         self._update_world()
         passed_via = self._update_task()
         self.steps += 1
@@ -943,14 +945,10 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if not len(self.crowd) or not np.all(np.isfinite(a)):
             return action  # the robot's own check words a bad action
-        command, scale, turned = shield_state(
+        command, self.shield = shield_state(
             self.config.shield, self, self.robot.twist(a), self.config.dt
         )
-        if scale >= 1.0 and not turned:
-            return action
-        self.shield_scale = scale
-        self.shield_turn = command[2] if turned else 0.0
-        return self.robot.action_of(command)
+        return self.robot.action_of(command) if self.shield else action
 
     def _failed(self) -> bool:
         return self.touched_potential_obstacle or self.entered_safety_zone or self.missed_waypoint
@@ -1153,8 +1151,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             "checkpoints_passed": self.checkpoint_index,
             "pose": [float(r.x), float(r.y), float(r.theta)],
             "path_length": self.path_length,
-            "shield_scale": self.shield_scale,
-            "shield_turn": self.shield_turn,
+            "shield": self.shield,
+            "executed_action": self.executed_action,
             "reward_terms": terms,
             "steps": self.steps,
         }

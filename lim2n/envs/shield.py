@@ -1,27 +1,32 @@
-"""The people monitor: slows the robot's command when it would come too close to a person.
+"""The people monitor: slows or turns the robot's command before a person comes too close.
 
 A safety layer between the policy and the base, as a robot's collision monitor sits between
 its controller and its motors (Nav2's collision monitor slows or stops on zones; this one
 looks ahead in time). Each step it predicts, over ``horizon`` seconds, where the robot goes
-under the commanded velocity scaled by each of ``scales`` (the base's acceleration limits
-included) and where each tracked person goes at constant velocity. It keeps the fastest
-scale whose predicted gap to every person stays above ``margin``; when none does, the scale
-on the policy's turn rate, it tries turning aside (``turns``, fractions of ``w_max``) at each
-speed, and takes the fastest, least turning one that keeps the margin to people and
-``wall_margin`` to the points of the (merged) scan: the policy answers for the walls on its
-own turn rate, the monitor on any other. When nothing keeps the margin, the command with the
-largest smallest gap to people wins (so a person closing from behind does not freeze the
-robot in their way).
+under a few candidate commands (the base's acceleration limits included) and where each
+tracked person goes at constant velocity, and keeps:
+
+1. the policy's command, or the policy's speed scaled by the first of ``scales`` (fastest
+   first, 1 first) on the policy's turn rate, whose predicted gap to every person stays at
+   least ``margin``; the policy answers for the walls on its own turn rate;
+2. else a step aside: one of ``turns`` (fractions of ``w_max``) at one of ``scales`` times
+   the top speed, the one nearest the policy's command (speed over ``v_max``, turn rate over
+   ``w_max``; between equals, the turn away from the nearest person), that keeps ``margin``
+   to people and ``wall_margin`` to the points of the (merged) scan;
+3. else the candidate with the largest smallest gap to people among those clear of the scan
+   (so a person closing from behind does not freeze the robot in their way).
 
 It reads what a person tracker gives (positions, velocities, radii), the scan and the
-robot's own velocity, so the hardware bridge can run the same function (:func:`shield_command`).
-The env applies it when ``shield.enabled`` and reports the speed scale it let through as
-``info["shield_scale"]`` (1 when untouched) and ``info["shield_turn"]`` (its turn command, in
-rad/s, when it turned aside, else 0).
+robot's own velocity, so the hardware bridge runs the same function (:func:`shield_state`).
+The env applies it when ``shield.enabled`` and reports ``info["shield"]`` (``""``, ``"slowed"``
+or ``"turned"``) and ``info["executed_action"]``, the normalised action the base got.
+Policies are trained with it off: SAC would store the policy's action for a step the
+monitor changed.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -46,24 +51,25 @@ class ShieldConfig:
     wall_margin: float = num(0.05, ge=0, le=5.0, unit="m")
     """The gap in m a turn aside must keep to every scan point."""
     scales: tuple[float, ...] = (1.0, 0.75, 0.5, 0.25, 0.0)
-    """The speed scales tried, fastest first."""
+    """The speed scales tried, 1 first, then slower ones."""
     turns: tuple[float, ...] = (0.0, 0.5, -0.5, 1.0, -1.0)
     """Turn rates tried instead of the policy's, as fractions of ``robot.w_max``, each at
     the speeds ``scales`` times ``robot.v_max`` (empty: the monitor only slows)."""
 
     def __post_init__(self) -> None:
         validate(self, "shield", recursive=False)
-        scales = tuple(float(s) for s in self.scales)
+        scales = _numbers("shield.scales", self.scales, "[1.0, 0.5, 0.0]")
         if not scales or any(not 0.0 <= s <= 1.0 for s in scales):
             raise ConfigError(
-                f"shield.scales: give speed scales in [0, 1], fastest first, e.g. "
+                f"shield.scales: give speed scales in [0, 1], 1 first, e.g. "
                 f"[1.0, 0.5, 0.0]; got {list(self.scales)}"
             )
-        if list(scales) != sorted(scales, reverse=True):
+        if scales[0] != 1.0 or any(b >= a for a, b in itertools.pairwise(scales)):
             raise ConfigError(
-                f"shield.scales: list them fastest first, e.g. [1.0, 0.5, 0.0]; got {list(scales)}"
+                f"shield.scales: start at 1 (the policy's own speed) and go down, each slower "
+                f"than the last, e.g. [1.0, 0.5, 0.0]; got {list(scales)}"
             )
-        turns = tuple(float(t) for t in self.turns)
+        turns = _numbers("shield.turns", self.turns, "[0.5, -0.5]")
         if any(not -1.0 <= t <= 1.0 for t in turns):
             raise ConfigError(
                 f"shield.turns: give fractions of robot.w_max in [-1, 1], e.g. [0.5, -0.5]; "
@@ -71,6 +77,19 @@ class ShieldConfig:
             )
         object.__setattr__(self, "scales", scales)
         object.__setattr__(self, "turns", turns)
+
+
+def _numbers(key: str, value: Any, example: str) -> tuple[float, ...]:
+    """``value`` as a tuple of finite floats; ConfigError naming ``key`` otherwise."""
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ConfigError(
+            f"{key}: expected a list of numbers, e.g. {example}; got {value!r}"
+        ) from None
+    if not all(math.isfinite(v) for v in out):
+        raise ConfigError(f"{key}: every number must be finite; got {list(value)}")
+    return out
 
 
 def candidates(
@@ -136,55 +155,67 @@ def shield_command(
     people_r: FloatArray,
     scan_xy: FloatArray,
     dt: float,
-) -> tuple[tuple[float, float, float], float, bool]:
+) -> tuple[tuple[float, float, float], str]:
     """The command the monitor lets through for the policy's body-frame ``command``
-    ``(vx, vy, w)`` (see the module's doc), its speed scale, and whether it turned aside.
+    ``(vx, vy, w)`` (see the module's doc), and what it did: ``""`` (let it through),
+    ``"slowed"`` or ``"turned"``.
 
     ``people_xy``, ``people_v`` (n, 2) and ``people_r`` (n,) are the tracked persons in the
-    map frame; ``scan_xy`` (m, 2) the scan's hit points in the map frame."""
-    cands, scale_of = candidates(cfg, robot, command)
-    own = len(cfg.scales)
-    if len(people_xy) == 0:
-        return (float(command[0]), float(command[1]), float(command[2])), 1.0, False
+    map frame; ``scan_xy`` (m, 2) the scan's hit points in the map frame. Non-finite input
+    raises ValueError: a monitor that cannot see must not pass the command on as safe."""
+    own = (float(command[0]), float(command[1]), float(command[2]))
+    people_xy = np.asarray(people_xy, np.float64).reshape(-1, 2)
+    people_v = np.asarray(people_v, np.float64).reshape(-1, 2)
+    people_r = np.asarray(people_r, np.float64).reshape(-1)
+    if not len(people_xy):
+        return own, ""
+    for what, values in (
+        ("pose", np.asarray(pose, np.float64)),
+        ("velocity", np.asarray(velocity, np.float64)),
+        ("command", np.asarray(own)),
+        ("people positions", people_xy),
+        ("people velocities", people_v),
+        ("people radii", people_r),
+    ):
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"people monitor: the {what} must be finite, got {values.tolist()}")
+    cands, _ = candidates(cfg, robot, own)
+    mine = len(cfg.scales)  # the first rows: the policy's turn rate
     steps = max(1, math.ceil(cfg.horizon / dt - 1e-9))
     path = predict(robot, pose, velocity, cands, steps, dt)  # (c, k, 2)
     t = dt * np.arange(1, steps + 1)
-    people = (
-        np.asarray(people_xy, np.float64)[None]
-        + t[:, None, None] * np.asarray(people_v, np.float64)[None]
-    )  # (k, n, 2)
-    reach = robot.radius + np.asarray(people_r, np.float64)
-    gap = (
-        np.hypot(
-            path[:, :, None, 0] - people[None, :, :, 0], path[:, :, None, 1] - people[None, :, :, 1]
-        )
-        - reach
-    )  # (c, k, n)
-    person_gap = gap.min(axis=(1, 2))
+    people = people_xy[None] + t[:, None, None] * people_v[None]  # (k, n, 2)
+    reach = robot.radius + people_r
+    dx = path[:, :, None, 0] - people[None, :, :, 0]
+    dy = path[:, :, None, 1] - people[None, :, :, 1]
+    person_gap = (np.hypot(dx, dy) - reach).min(axis=(1, 2))  # (c,)
     wall_ok = np.ones(len(cands), dtype=bool)
     pts = np.asarray(scan_xy, np.float64).reshape(-1, 2)
-    if len(cands) > own and len(pts):
-        turned = path[own:].reshape(-1, 2)
-        near = np.hypot(turned[:, None, 0] - pts[None, :, 0], turned[:, None, 1] - pts[None, :, 1])
-        near = near.min(axis=1)  # each predicted position's nearest scan point
-        wall_gap = near.reshape(len(cands) - own, steps).min(axis=1) - robot.radius
-        wall_ok[own:] = wall_gap >= cfg.wall_margin
+    if len(cands) > mine and len(pts):
+        aside = path[mine:].reshape(-1, 2)
+        near = np.hypot(aside[:, None, 0] - pts[None, :, 0], aside[:, None, 1] - pts[None, :, 1])
+        wall_gap = near.min(axis=1).reshape(len(cands) - mine, steps).min(axis=1) - robot.radius
+        wall_ok[mine:] = wall_gap >= cfg.wall_margin
     safe = np.flatnonzero((person_gap >= cfg.margin) & wall_ok)
-    if len(safe):
-        # The policy's own turn rate first, fastest first; else the step aside nearest the
-        # policy's command (speed and turn rate each as a share of its range).
-        mine = safe[safe < own]
-        if len(mine):
-            index = int(mine[0])
-        else:
-            off = np.abs(cands[safe, 0] - command[0]) / robot.v_max
-            off += np.abs(cands[safe, 2] - command[2]) / robot.w_max
-            index = int(safe[np.argmin(off)])
+    if len(safe) and safe[0] < mine:
+        index = int(safe[0])  # the policy's turn rate, at the fastest safe scale
+    elif len(safe):
+        off = np.abs(cands[safe, 0] - own[0]) / robot.v_max
+        off += np.abs(cands[safe, 2] - own[2]) / robot.w_max
+        # Between equals, turn away from the nearest person: a turn towards the side they
+        # are on costs a little more.
+        nearest = int(np.argmin(np.hypot(*(people_xy - np.asarray(pose[:2])).T) - people_r))
+        rel = people_xy[nearest] - np.asarray(pose[:2])
+        side = math.remainder(math.atan2(rel[1], rel[0]) - float(pose[2]), math.tau)
+        off += 1e-3 * (np.sign(cands[safe, 2]) == np.sign(side))
+        index = int(safe[np.argmin(off)])
     else:
         pool = np.flatnonzero(wall_ok)
         index = int(pool[np.argmax(person_gap[pool])])
-    row = cands[index]
-    return (float(row[0]), float(row[1]), float(row[2])), float(scale_of[index]), index >= own
+    out = (float(cands[index, 0]), float(cands[index, 1]), float(cands[index, 2]))
+    if index >= mine:
+        return out, "turned"
+    return out, "" if index == 0 else "slowed"
 
 
 def scan_points(state: Any) -> FloatArray:
@@ -200,7 +231,7 @@ def scan_points(state: Any) -> FloatArray:
 
 def shield_state(
     cfg: ShieldConfig, state: Any, command: tuple[float, float, float], dt: float
-) -> tuple[tuple[float, float, float], float, bool]:
+) -> tuple[tuple[float, float, float], str]:
     """:func:`shield_command` on what ``state`` knows: its robot (pose, velocity, config),
     its crowd (tracked persons, map frame) and its scan; ``dt`` is the control period."""
     r, crowd = state.robot, state.crowd

@@ -47,10 +47,12 @@ class TaskConfig:
     follow_distance: float = num(1.1, gt=0, le=20.0, unit="m")
     """Where g^t sits behind the VIP, along the line from the VIP to the robot."""
     follow_lead: float = num(1.0, ge=0, le=10.0, unit="s")
-    """g^t sits behind where the VIP will be in this many seconds at its current velocity:
-    a robot that slows as it nears its goal then keeps the distance behind a walking VIP
-    instead of lagging out of the band (0: behind where the VIP is, the old g^t; in
-    unseen generated homes 1 s took following from 6% to 26% success, docs/training.md)."""
+    """g^t sits behind where the VIP will be in this many seconds at its current velocity
+    (the lead at most ``follow_distance``, so a noisy tracked velocity cannot throw g^t
+    past the VIP): a robot that slows as it nears its goal then keeps the distance behind a
+    walking VIP instead of lagging out of the band. 0: behind where the VIP is, the g^t of
+    before. In unseen generated homes 1 s took following from 6% to 26% success
+    (docs/training.md, "Following a walking VIP")."""
     follow_success_fraction: float = num(0.6, gt=0, le=1.0)
     """Share of steps in the band a following episode needs to succeed."""
     vip_arrival: float = num(0.6, gt=0, le=10.0, unit="m")
@@ -220,7 +222,10 @@ class Following(TaskMode):
         vip = self.vip_position()
         lead = self.config.follow_lead
         if lead > 0.0 and self.vip_slot >= 0:
-            vip = vip + lead * np.asarray(self.env.crowd.velocities[self.vip_slot], np.float64)
+            ahead = lead * np.asarray(self.env.crowd.velocities[self.vip_slot], np.float64)
+            size = float(np.hypot(*ahead))
+            cap = self.config.follow_distance
+            vip = vip + (ahead if size <= cap else ahead * (cap / size))
         away = self.env.robot.position - vip
         d = float(np.hypot(*away))
         if d < 1e-9:

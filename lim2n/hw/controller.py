@@ -105,10 +105,16 @@ class ControllerConfig:
     shield: ShieldConfig = field(default_factory=ShieldConfig)
     """The people monitor (:mod:`lim2n.envs.shield`) on the tracked persons and the scan:
     it slows or turns the policy's command aside before a person comes too close. Off here,
-    the model's run config decides (its ``shield`` section: on if it trained with it)."""
+    the model's run config's ``shield`` section decides (off unless it says otherwise). A
+    lost VIP counts as a person standing where it was last seen."""
 
     def __post_init__(self) -> None:
         validate(self)
+        if not isinstance(self.shield, ShieldConfig):
+            raise BridgeError(
+                f"shield: expected a ShieldConfig (from a mapping, via the config loader), got "
+                f"{self.shield!r}"
+            )
         if self.persons_frame not in ("robot", "odom"):
             raise BridgeError(
                 f"persons_frame must be 'robot' or 'odom', got {self.persons_frame!r}"
@@ -135,7 +141,7 @@ class Command:
     """g^t in the map frame, when known."""
     safety: str = ""
     """Why the safety stop zeroed the linear speed of this driving command (empty: it did
-    not); the turn is the policy's."""
+    not); the turn is the policy's, or the people monitor's when it turned aside."""
     monitor: str = ""
     """What the people monitor changed in this driving command (empty: nothing)."""
 
@@ -446,18 +452,20 @@ class BridgeController:
         shield = cfg.shield if cfg.shield.enabled else a.config.shield
         monitor = ""
         if shield.enabled and len(a.crowd):
-            twist, scale, turned = shield_state(shield, a, twist, 1.0 / cfg.rate_hz)
-            if turned:
-                monitor = f"people monitor: speed x{scale:g}, turning {twist[2]:+.2f} rad/s"
-            elif scale < 1.0:
-                monitor = f"people monitor: speed x{scale:g}"
+            asked = twist
+            twist, did = shield_state(shield, a, twist, 1.0 / cfg.rate_hz)
+            if did:
+                monitor = (
+                    f"people monitor {did}: {twist[0]:.2f} m/s at {twist[2]:+.2f} rad/s "
+                    f"(the policy asked {asked[0]:.2f} m/s at {asked[2]:+.2f} rad/s)"
+                )
         vx, vy, w = self._limit(*twist, now)
         why, near = self.safety.check(vx, vy, res.raw_ranges, res.raw_angles, res.raw_invalid)
         if why:
             self.warn("safety", f"{why} (nearest {near:.2f} m): linear speed zeroed", now)
             vx = vy = 0.0
-        action_used = tuple(float(v) for v in action)
-        return Command(vx, vy, w, "", action_used, target, why, monitor)
+        asked_action = tuple(float(v) for v in action)
+        return Command(vx, vy, w, "", asked_action, target, why, monitor)
 
     def _untrusted(self) -> str:
         """Why the last scan is not trusted (empty: it is)."""
