@@ -2,17 +2,19 @@
 
 Run: ``python benchmarks/score_checkpoints.py CKPT [CKPT ...] [--episodes 100]
 [--seed 200000] [--homes-from 2000000] [--episodes-of configs/sac_general.yaml]
-[--set KEY=VALUE ...] [--out scores.json]``. Each checkpoint drives ``--episodes``
-episodes of each task (goto, follow, guide) in generated homes of seeds ``--homes-from``..
-(a range neither training, 0..999999, nor the periodic evaluation, 1000000.., draws from),
-and the mix of the three in that config's shares. The episodes (walkers, constraints,
-clutter) are those of the env of ``--episodes-of``, the same for every checkpoint; the
-policy's own run config gives only what a policy is bound to (control period, robot,
-lidar, observation), as in the benchmark. ``--set pedestrians.count_max=0`` changes those
-episodes (here: no walkers), for diagnosis. A built-in policy name (``planner``) scores
-the same episodes, as a reference. Printed: success, collisions (with people) per task;
-the JSON keeps the summaries. The benchmark's held-out maps are not used: a pick by them
-would tune on the test.
+[--set KEY=VALUE ...] [--tasks goto ...] [--out scores.json]``. Each checkpoint drives
+``--episodes`` episodes of each task (goto, follow, guide) in generated homes of seeds
+``--homes-from``.. (a range neither training, 0..999999, nor the periodic evaluation,
+1000000.., draws from), and the mix of the three in that config's shares. The episodes
+(walkers, constraints, clutter) are those of the env of ``--episodes-of``, the same for
+every checkpoint; the policy's own run config gives only what a policy is bound to
+(control period, robot, lidar, observation), as in the benchmark. ``--set
+pedestrians.count_max=0`` changes those episodes (here: no walkers), for diagnosis; ``--set
+shield.enabled=true`` runs the people monitor. ``--homes-from 1000000 --seed 100000`` plays
+the periodic evaluation's homes instead, for tuning without touching the pick's. A built-in
+policy name (``planner``) scores the same episodes, as a reference. Printed: success,
+collisions (with people) per task; the JSON keeps the summaries. The benchmark's held-out
+maps are not used: a pick by them would tune on the test.
 """
 
 from __future__ import annotations
@@ -38,13 +40,19 @@ TASKS: dict[str, dict[str, float] | None] = {
 
 
 def score(
-    checkpoint: str, episodes: int, seed: int, homes_from: int, base: EnvConfig
+    checkpoint: str,
+    episodes: int,
+    seed: int,
+    homes_from: int,
+    base: EnvConfig,
+    tasks: tuple[str, ...] = tuple(TASKS),
 ) -> dict[str, Any]:
-    """The summaries of ``checkpoint`` per task (and the mix) in held-out generated homes,
-    on the episodes of ``base``."""
+    """The summaries of ``checkpoint`` per task of ``tasks`` (``mix``: the config's shares)
+    in held-out generated homes, on the episodes of ``base``."""
     trained = policy_view(run_env_config(checkpoint) or EnvConfig(), base)
     out: dict[str, Any] = {}
-    for task, shares in TASKS.items():
+    for task in tasks:
+        shares = TASKS[task]
         changes: dict[str, Any] = {
             "world": {"generated_share": 1.0, "generated_seeds": [homes_from, homes_from + 1000]}
         }
@@ -71,13 +79,18 @@ def main() -> None:
         metavar="KEY=VALUE",
         help="change the episodes' env setting (repeatable), e.g. pedestrians.count_max=0",
     )
+    parser.add_argument(
+        "--tasks", nargs="+", choices=list(TASKS), default=list(TASKS), help="tasks to score"
+    )
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
     base = apply_settings(TrainConfig.load(args.episodes_of).env, args.set)
     scores: dict[str, Any] = {}
     for ckpt in args.checkpoints:
         t0 = time.perf_counter()
-        scores[ckpt] = score(ckpt, args.episodes, args.seed, args.homes_from, base)
+        scores[ckpt] = score(
+            ckpt, args.episodes, args.seed, args.homes_from, base, tuple(args.tasks)
+        )
         cells = "  ".join(
             f"{task} {100 * s['success_rate']:3.0f}% ({100 * s['collision']:.0f}% coll, "
             f"{100 * s.get('collision_pedestrian', 0.0):.0f}% people)"
