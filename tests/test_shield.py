@@ -62,7 +62,8 @@ def test_a_person_in_the_way_slows_or_turns_the_robot():
     command, did = monitor((0.6, 0.0, 0.0), [[1.2, 0.0]], [[0.0, 0.0]])
     assert did in ("slowed", "turned")
     # Whatever it picked keeps the margin over the horizon.
-    path = predict(ROBOT, (0.0, 0.0, 0.0), (0.6, 0.0, 0.0), np.array([command]), 15, 0.1)
+    steps = round(ON.horizon / 0.1)
+    path = predict(ROBOT, (0.0, 0.0, 0.0), (0.6, 0.0, 0.0), np.array([command]), steps, 0.1)
     assert np.hypot(path[0, :, 0] - 1.2, path[0, :, 1]).min() - 0.45 >= ON.margin
 
 

@@ -44,9 +44,9 @@ class ShieldConfig:
 
     enabled: bool = False
     """Slow or turn the command when a person would come within ``margin`` in ``horizon`` s."""
-    horizon: float = num(1.5, gt=0, le=10.0, unit="s")
+    horizon: float = num(2.0, gt=0, le=10.0, unit="s")
     """How far ahead the robot and the people are predicted, in s."""
-    margin: float = num(0.1, ge=0, le=5.0, unit="m")
+    margin: float = num(0.3, ge=0, le=5.0, unit="m")
     """The body-to-body gap in m a prediction must keep to every person."""
     wall_margin: float = num(0.05, ge=0, le=5.0, unit="m")
     """The gap in m a turn aside must keep to every scan point."""
