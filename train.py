@@ -123,7 +123,13 @@ def _configs(args: argparse.Namespace) -> tuple[TrainConfig, TrainConfig]:
         try:
             cfg = apply_settings(cfg, args.set, "setting", "env.pedestrians.count=2")
         except ConfigError as exc:
-            raise _Refused(f"--set: {exc}") from None
+            # An env key without its env. prefix is the likely slip: name the fix.
+            from lim2n.envs.config import SECTIONS
+
+            heads = {item.partition("=")[0].split(".")[0] for item in args.set}
+            hint = sorted(h for h in heads if h in SECTIONS)
+            extra = f" (env settings go under env.: env.{hint[0]}...)" if hint else ""
+            raise _Refused(f"--set: {exc}{extra}") from None
     return cfg, base
 
 

@@ -281,6 +281,7 @@ def test_total_steps_zero_is_one_line_without_a_traceback() -> None:
         (["--set", "nokey"], ["--set", "'nokey' is not KEY=VALUE", "env.pedestrians.count=2"]),
         (["--set", "sac.algoo=sbx"], ["--set", "unknown key sac.algoo"]),
         (["--set", "sac.algo=sbxx"], ["--set", "sac.algo must be 'sb3' or 'sbx'"]),
+        (["--set", "reward.discomfort=-2"], ["--set", "env settings go under env.: env.reward"]),
     ],
 )
 def test_bad_arguments_are_refused_in_one_line_before_training(
