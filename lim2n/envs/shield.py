@@ -179,16 +179,28 @@ def shield_command(
     ):
         if not np.all(np.isfinite(values)):
             raise ValueError(f"people monitor: the {what} must be finite, got {values.tolist()}")
+    reach = robot.radius + people_r
+    # Nobody within what any command could close in the horizon: the policy's command goes
+    # through (the answer the full prediction would give, at a fraction of its cost).
+    top = max(robot.v_max, -robot.v_min, math.hypot(velocity[0], velocity[1]))
+    top += robot.vy_max if robot.kind == "holonomic" else 0.0
+    closing = (top + np.hypot(people_v[:, 0], people_v[:, 1])) * cfg.horizon
+    gap_now = np.hypot(*(people_xy - np.asarray(pose[:2], np.float64)).T) - reach
+    if np.all(gap_now - closing >= cfg.margin):
+        return own, ""
     cands, _ = candidates(cfg, robot, own)
     mine = len(cfg.scales)  # the first rows: the policy's turn rate
     steps = max(1, math.ceil(cfg.horizon / dt - 1e-9))
     path = predict(robot, pose, velocity, cands, steps, dt)  # (c, k, 2)
     t = dt * np.arange(1, steps + 1)
     people = people_xy[None] + t[:, None, None] * people_v[None]  # (k, n, 2)
-    reach = robot.radius + people_r
     dx = path[:, :, None, 0] - people[None, :, :, 0]
     dy = path[:, :, None, 1] - people[None, :, :, 1]
     person_gap = (np.hypot(dx, dy) - reach).min(axis=(1, 2))  # (c,)
+    clear = person_gap >= cfg.margin
+    if clear[:mine].any():
+        return _pick(cands, int(np.flatnonzero(clear[:mine])[0]), mine)
+    # Only a turn aside can keep the margin: check those against the scan.
     wall_ok = np.ones(len(cands), dtype=bool)
     pts = np.asarray(scan_xy, np.float64).reshape(-1, 2)
     if len(cands) > mine and len(pts):
@@ -196,10 +208,8 @@ def shield_command(
         near = np.hypot(aside[:, None, 0] - pts[None, :, 0], aside[:, None, 1] - pts[None, :, 1])
         wall_gap = near.min(axis=1).reshape(len(cands) - mine, steps).min(axis=1) - robot.radius
         wall_ok[mine:] = wall_gap >= cfg.wall_margin
-    safe = np.flatnonzero((person_gap >= cfg.margin) & wall_ok)
-    if len(safe) and safe[0] < mine:
-        index = int(safe[0])  # the policy's turn rate, at the fastest safe scale
-    elif len(safe):
+    safe = np.flatnonzero(clear & wall_ok)
+    if len(safe):
         off = np.abs(cands[safe, 0] - own[0]) / robot.v_max
         off += np.abs(cands[safe, 2] - own[2]) / robot.w_max
         # Between equals, turn away from the nearest person: a turn towards the side they
@@ -212,6 +222,12 @@ def shield_command(
     else:
         pool = np.flatnonzero(wall_ok)
         index = int(pool[np.argmax(person_gap[pool])])
+    return _pick(cands, index, mine)
+
+
+def _pick(cands: FloatArray, index: int, mine: int) -> tuple[tuple[float, float, float], str]:
+    """Candidate ``index`` as a command, and what it is: the policy's own (row 0), a
+    slowing of it (rows below ``mine``) or a turn aside."""
     out = (float(cands[index, 0]), float(cands[index, 1]), float(cands[index, 2]))
     if index >= mine:
         return out, "turned"
