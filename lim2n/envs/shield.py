@@ -214,7 +214,7 @@ def shield_command(
         off += np.abs(cands[safe, 2] - own[2]) / robot.w_max
         # Between equals, turn away from the nearest person: a turn towards the side they
         # are on costs a little more.
-        nearest = int(np.argmin(np.hypot(*(people_xy - np.asarray(pose[:2])).T) - people_r))
+        nearest = int(np.argmin(gap_now))
         rel = people_xy[nearest] - np.asarray(pose[:2])
         side = math.remainder(math.atan2(rel[1], rel[0]) - float(pose[2]), math.tau)
         off += 1e-3 * (np.sign(cands[safe, 2]) == np.sign(side))

@@ -52,7 +52,7 @@ class TaskConfig:
     past the VIP): a robot that slows as it nears its goal then keeps the distance behind a
     walking VIP instead of lagging out of the band. 0: behind where the VIP is, the g^t of
     before. In unseen generated homes 1 s took following from 6% to 26% success
-    (docs/training.md, "Following a walking VIP")."""
+    (docs/training.md, "What holds the runs back, measured")."""
     follow_success_fraction: float = num(0.6, gt=0, le=1.0)
     """Share of steps in the band a following episode needs to succeed."""
     vip_arrival: float = num(0.6, gt=0, le=10.0, unit="m")
