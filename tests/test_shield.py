@@ -123,12 +123,13 @@ def test_action_of_inverts_twist(kind):
         assert robot.action_of(robot.twist(a)) == pytest.approx(a)
 
 
-def _head_on(shield: bool) -> tuple[bool, list[dict]]:
+def _head_on(shield: bool, monitor_reward: float = 0.0) -> tuple[bool, list[dict]]:
     env = NavEnv(
         {
             "randomize_obstacles": False,
             "pedestrians": {"count": 0},
             "shield": {"enabled": shield},
+            "reward": {"monitor": monitor_reward},
         }
     )
     env.reset(
@@ -165,3 +166,12 @@ def test_a_bad_action_is_still_refused_with_the_monitor_on():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="finite"):
         env.step(np.array([np.nan, 0.0]))
+
+
+def test_the_monitor_reward_is_paid_on_the_steps_it_changed():
+    _, infos = _head_on(shield=True, monitor_reward=-0.5)
+    paid = [i["reward_terms"]["monitor"] for i in infos]
+    assert paid == [-0.5 if i["shield"] else 0.0 for i in infos]
+    assert -0.5 in paid
+    _, infos = _head_on(shield=True)  # off by default
+    assert all(i["reward_terms"]["monitor"] == 0.0 for i in infos)

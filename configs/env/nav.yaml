@@ -98,6 +98,7 @@ reward:                    # CrowdNav-style; terms in info["reward_terms"]
   proximity: 0.0            # per step, per m inside proximity_margin of an obstacle
   proximity_margin: 0.25   # m of free distance
   discomfort: 0.0          # per step, per m inside a person's personal_space
+  monitor: 0.0             # per step the people monitor (shield) changed the command
   progress_metric: euclidean  # or geodesic: path length on the known map (envs/guidance.py)
 observation:
   types:                   # name -> params, in order
@@ -109,3 +110,10 @@ render:
   pixels_per_metre: 50.0
   ray_stride: 6
   trail: true
+shield:                    # the people monitor between policy and base (lim2n/envs/shield.py)
+  enabled: false
+  horizon: 2.0             # s the robot and the tracked people are predicted ahead
+  margin: 0.3              # m to keep to people over the horizon
+  wall_margin: 0.05        # m a turn aside keeps to the scan
+  scales: [1.0, 0.75, 0.5, 0.25, 0.0]   # slowed speeds tried, fractions of the command's
+  turns: [0.0, 0.5, -0.5, 1.0, -1.0]    # turns aside tried, fractions of robot.w_max

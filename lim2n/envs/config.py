@@ -46,6 +46,9 @@ class RewardConfig:
     discomfort: float = num(0.0, ge=-MAX_REWARD, le=MAX_REWARD, unit="per m")
     """Per step, per metre the robot is inside a person's ``pedestrians.personal_space``
     (body to body): CrowdNav's discomfort penalty (0: off)."""
+    monitor: float = num(0.0, ge=-MAX_REWARD, le=MAX_REWARD)
+    """Paid every step the people monitor (the ``shield`` section) changed the policy's
+    command: a policy trained with the monitor on learns to need it less (0: off)."""
     progress_metric: Literal["euclidean", "geodesic"] = "euclidean"
     """How ``progress`` measures distance to g^t: ``euclidean`` (the straight line) or
     ``geodesic`` (the path length on the known map around walls and told constraints,

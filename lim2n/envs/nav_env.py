@@ -162,7 +162,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
     step, ``timeout`` at truncation, ``hazard`` every step on a potential obstacle or in a
     safety zone, ``waypoint`` per via point passed, ``proximity`` per metre inside
     ``reward.proximity_margin`` of an obstacle and ``discomfort`` per metre inside a person's
-    personal space (both off by default); the terms of each step are in
+    personal space (both off by default), ``monitor`` every step the people monitor changed
+    the command (off by default); the terms of each step are in
     ``info["reward_terms"]``.
 
     ## Episode end
@@ -223,8 +224,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         ((360,), False)
         >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
         >>> sorted(info["reward_terms"])  # doctest: +NORMALIZE_WHITESPACE
-        ['collision', 'discomfort', 'hazard', 'progress', 'proximity', 'step', 'success',
-         'timeout', 'waypoint']
+        ['collision', 'discomfort', 'hazard', 'monitor', 'progress', 'proximity', 'step',
+         'success', 'timeout', 'waypoint']
         >>> sorted(k for k in info if k.startswith("cost"))
         ['cost', 'cost_collision', 'cost_potential_obstacle', 'cost_safety_zone']
     """
@@ -751,6 +752,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             "waypoint": r.waypoint if outcome.passed_via else 0.0,
             "proximity": r.proximity * near_obstacle,
             "discomfort": r.discomfort * near_person,
+            "monitor": r.monitor if self.shield else 0.0,
         }
 
     def _cost_terms(self, outcome: StepOutcome) -> dict[str, float]:

@@ -36,6 +36,46 @@ class StopOnRequest(BaseCallback):
         return not self.requested()
 
 
+def executed_actions(actions: np.ndarray, infos: Any) -> np.ndarray:
+    """``actions`` (a row per env, in the action space's units) with each row whose step the
+    people monitor changed (``info["shield"]``) replaced by what the base executed
+    (``info["executed_action"]``); the rest as they are. A new array when any row changes."""
+    out = actions
+    for i, info in enumerate(infos):
+        executed = info.get("executed_action") if info.get("shield") else None
+        if executed:
+            if out is actions:
+                out = np.array(actions, copy=True)
+            out[i] = np.asarray(executed, dtype=out.dtype).reshape(out[i].shape)
+    return out
+
+
+class StoreExecutedActions(BaseCallback):
+    """Makes the replay buffer keep the executed action of each step the people monitor
+    changed (:func:`executed_actions`), not the policy's: the transition that happened.
+
+    SB3's ``collect_rollouts`` (which SBX's SAC runs too) calls the callbacks between
+    ``env.step`` and ``_store_transition`` with the actions to store in its locals
+    (``buffer_actions``, scaled to [-1, 1]); they are rewritten in place there."""
+
+    def _on_step(self) -> bool:
+        buffer = self.locals.get("buffer_actions")
+        if not isinstance(buffer, np.ndarray):
+            from stable_baselines3 import __version__ as sb3_version
+
+            raise RuntimeError(
+                "sac.store_action: executed needs SB3's collect_rollouts to expose "
+                f"buffer_actions to callbacks, and stable-baselines3 {sb3_version} does "
+                "not; use a 2.x release that does, or set sac.store_action: policy"
+            )
+        for i, info in enumerate(self.locals.get("infos", ())):
+            executed = info.get("executed_action") if info.get("shield") else None
+            if executed:
+                scaled = self.model.policy.scale_action(np.asarray(executed, dtype=np.float64))
+                buffer[i] = np.asarray(scaled, dtype=buffer.dtype).reshape(buffer[i].shape)
+        return True
+
+
 class EpisodeStatsCallback(BaseCallback):
     """Logs, over the last ``window`` training episodes, the mean of each reward term per
     episode and the rates of success, collisions and the three failures (``episode/*``)."""

@@ -96,6 +96,10 @@ class SACConfig:
     algorithm and API in JAX, held to one CPU thread; ``pip install 'lim2n[sbx]'``). SBX
     flattens a Dict observation into one MLP input, as ``mlp`` does, and has no ``cnn1d``.
     A saved model is bound to its kind: resume and init_from need the same ``algo``."""
+    store_action: str = "executed"
+    """What the replay buffer keeps of a step the people monitor changed (``env.shield``):
+    ``executed`` (the action the base got, ``info["executed_action"]``: the transition
+    that happened) or ``policy`` (the policy's, as if the monitor were part of the world)."""
 
     def __post_init__(self) -> None:
         _refuse_huge_ints(self, "sac")
@@ -109,6 +113,10 @@ class SACConfig:
             raise ConfigError(
                 f"sac.extractor: {self.extractor} is a torch extractor, which SBX (sac.algo: "
                 "sbx) cannot use; use extractor: mlp with sbx, or algo: sb3"
+            )
+        if self.store_action not in ("executed", "policy"):
+            raise ConfigError(
+                f"sac.store_action must be 'executed' or 'policy', got {self.store_action!r}"
             )
         if not _is_ent_coef(self.ent_coef):
             raise ConfigError(
@@ -312,6 +320,7 @@ def collect_demonstrations(
     demonstrations' outcome counts (``demo_steps``: the steps driven)."""
     import numpy as np
 
+    from lim2n.policies.callbacks import executed_actions
     from lim2n.policies.planner import PlannerWithCI
 
     env = make_vec_env(cfg, seed=cfg.seed + 1_000_000, in_process=True)
@@ -326,6 +335,8 @@ def collect_demonstrations(
         actions = np.stack([p(None) for p in planners])
         step: Any = env.step(actions)
         new_obs, rewards, dones, infos = step
+        if cfg.sac.store_action == "executed":
+            actions = executed_actions(actions, infos)
         # A finished env's new_obs is already the next episode's first: store the true end.
         next_obs = (
             {k: v.copy() for k, v in new_obs.items()}
@@ -589,6 +600,7 @@ def train(
         PeriodicEval,
         PruneReplayBuffers,
         StopOnRequest,
+        StoreExecutedActions,
         checkpoint_time,
         write_checkpoint_time,
     )
@@ -677,6 +689,8 @@ def train(
                 CheckpointTimes(run_dir / "checkpoints", checkpoints.save_freq, offset),
                 EpisodeStatsCallback(),
             ]
+            if cfg.sac.store_action == "executed":
+                own.append(StoreExecutedActions())
             if cfg.keep_replay_buffers:
                 own.append(PruneReplayBuffers(run_dir / "checkpoints", cfg.keep_replay_buffers))
             if cfg.curriculum:

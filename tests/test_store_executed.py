@@ -1,0 +1,83 @@
+"""Training with the people monitor on: the replay buffer keeps what the base executed."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from stable_baselines3 import SAC
+from stable_baselines3.common.callbacks import BaseCallback
+
+from lim2n.config import ConfigError
+from lim2n.policies.callbacks import StoreExecutedActions, executed_actions
+from lim2n.policies.sac import SACConfig
+
+
+class Monitored(gym.Env):
+    """An env whose 'monitor' halves and flips every other step's action (as info says)."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (3,), np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+    def reset(self, *, seed: int | None = None, options: Any = None) -> Any:
+        super().reset(seed=seed)
+        self.t = 0
+        return np.zeros(3, np.float32), {}
+
+    def step(self, action: Any) -> Any:
+        self.t += 1
+        changed = self.t % 2 == 0
+        executed = -0.5 * np.asarray(action, float) if changed else np.asarray(action, float)
+        info = {"shield": "turned" if changed else "", "executed_action": executed.tolist()}
+        obs = np.full(3, self.t / 10, np.float32)
+        return obs, float(-np.sum(executed**2)), False, self.t >= 10, info
+
+
+class Record(BaseCallback):
+    """What each step sent to the env and what info said was executed (runs after the
+    callback under test, before SB3 stores the step)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.sent: list[np.ndarray] = []
+        self.executed: list[list[float]] = []
+
+    def _on_step(self) -> bool:
+        self.sent.append(np.array(self.locals["actions"][0]))
+        self.executed.append(self.locals["infos"][0]["executed_action"])
+        return True
+
+
+@pytest.mark.parametrize("store", [True, False])
+def test_the_buffer_keeps_the_executed_action_of_a_changed_step(store: bool) -> None:
+    model = SAC("MlpPolicy", Monitored(), learning_starts=100, buffer_size=100, seed=0)
+    record = Record()
+    callbacks = [StoreExecutedActions(), record] if store else [record]
+    model.learn(total_timesteps=30, callback=callbacks)
+    stored = model.replay_buffer.actions[:30, 0]
+    sent = np.array(record.sent)
+    executed = np.array(record.executed)
+    assert not np.allclose(sent, executed)  # the monitor did change steps
+    np.testing.assert_allclose(stored, executed if store else sent, atol=1e-6)
+
+
+def test_executed_actions_replaces_only_the_changed_rows() -> None:
+    actions = np.array([[0.5, 0.5], [0.1, -0.2]])
+    infos = [
+        {"shield": "", "executed_action": [9.0, 9.0]},
+        {"shield": "slowed", "executed_action": [0.05, -0.2]},
+    ]
+    out = executed_actions(actions, infos)
+    np.testing.assert_array_equal(out, [[0.5, 0.5], [0.05, -0.2]])
+    np.testing.assert_array_equal(actions, [[0.5, 0.5], [0.1, -0.2]])  # not written over
+    assert executed_actions(actions, [{}, {"shield": ""}]) is actions
+
+
+def test_store_action_is_checked() -> None:
+    with pytest.raises(ConfigError, match="store_action"):
+        SACConfig(store_action="both")
