@@ -95,7 +95,9 @@ def run_episode(
     (body to body, m), ``personal_space_s`` (time a person's body was within the personal
     space of the robot's), ``jerk`` (mean magnitude of the third time derivative of the
     robot's position, m/s³), ``follow_band_fraction`` and ``guide_lead_fraction`` (share of
-    the steps, from the first time the robot reached the VIP, in which it led the VIP).
+    the steps, from the first time the robot reached the VIP, in which it led the VIP),
+    and at a collision with a person ``contact_robot_closing`` and ``contact_person_closing``
+    (how fast each closed the gap, m/s: who walked into whom; None without one).
     """
     obs, info = env.reset(seed=seed, options=options)
     dt = float(env.get_wrapper_attr("config").dt)
@@ -123,6 +125,7 @@ def run_episode(
             break
     flags = outcome(info, truncated)
     path = float(info["path_length"])
+    contact = info.get("pedestrian_contact") if info["collision_pedestrian"] else None
     result: dict[str, Any] = {
         "seed": seed,
         "task": info["task"],
@@ -142,6 +145,8 @@ def run_episode(
         "follow_band_fraction": float(info["follow_band_fraction"]),
         "guide_lead_fraction": leading / since_lead if since_lead else None,
         "mean_vip_distance": float(np.mean(vip)) if vip else None,
+        "contact_robot_closing": float(contact[0]) if contact else None,
+        "contact_person_closing": float(contact[1]) if contact else None,
     }
     if trail:
         result["trail"] = positions

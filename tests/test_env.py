@@ -41,6 +41,7 @@ INFO_KEYS = {
     "path_length",
     "shield",
     "executed_action",
+    "pedestrian_contact",
     "reward_terms",
     "steps",
 }

@@ -175,3 +175,27 @@ def test_the_monitor_reward_is_paid_on_the_steps_it_changed():
     assert -0.5 in paid
     _, infos = _head_on(shield=True)  # off by default
     assert all(i["reward_terms"]["monitor"] == 0.0 for i in infos)
+
+
+def test_a_contact_says_who_closed_the_gap():
+    hit, infos = _head_on(shield=False)  # the robot drives full ahead at a person standing
+    assert hit
+    robot, person = infos[-1]["pedestrian_contact"]
+    assert robot > 0.3 and person == pytest.approx(0.0)
+    assert all(i["pedestrian_contact"] == [0.0, 0.0] for i in infos[:-1])
+
+
+def test_a_person_walking_into_a_standing_robot_closed_the_gap():
+    # A walker that does not see the robot (CrowdNav's invisible robot) walks straight on.
+    env = NavEnv({"randomize_obstacles": False, "pedestrians": {"count": 0, "see_robot": False}})
+    walker = {"id": 1, "position": [4.6, 2.0], "goal": [1.0, 2.0], "speed": 1.0}
+    env.reset(
+        seed=0, options={"start": [2.6, 2.0, 0.0], "goal": [6.0, 2.0], "pedestrians": [walker]}
+    )
+    for _ in range(60):
+        _, _, terminated, truncated, info = env.step(np.array([-1.0, 0.0]))  # stand still
+        if terminated or truncated:
+            break
+    assert info["collision_pedestrian"]
+    robot, person = info["pedestrian_contact"]
+    assert robot == pytest.approx(0.0) and person > 0.3

@@ -258,6 +258,9 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         """The crowd of a :meth:`reconfigure`, taken at the next reset."""
         self.shield = ""
         """What the people monitor did to this step's command: "", "slowed" or "turned"."""
+        self.contact = [0.0, 0.0]
+        """At a step the robot touched a person: how fast the robot and the person each
+        closed the gap between them along the line of centres (m/s; [0, 0] otherwise)."""
         self.executed_action: list[float] = []
         """The normalised action the base got this step (the policy's, or the monitor's; empty
         after a reset)."""
@@ -711,6 +714,19 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             ped = float(gaps.min()) - self.robot.radius
         return float(obstacle), ped
 
+    def _closing_speeds(self) -> list[float]:
+        """How fast the robot and the nearest person each move toward the other along the
+        line of their centres, m/s (negative: away): who closed the gap at a contact."""
+        xy = np.array([self.robot.x, self.robot.y])
+        gaps = np.hypot(*(self.crowd.positions - xy).T) - self.crowd.radii
+        i = int(np.argmin(gaps))
+        line = self.crowd.positions[i] - xy
+        unit = line / max(float(np.hypot(*line)), 1e-9)
+        return [
+            float(self.robot.world_velocity @ unit),
+            float(-self.crowd.velocities[i] @ unit),
+        ]
+
     def _score_hazards(self) -> tuple[bool, bool]:
         """Ground-truth checks of this step: (touching a potential obstacle, inside a safety
         zone). Updates the episode's failure flags and the checkpoint progress."""
@@ -841,6 +857,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self._reset_mode()
         self.steps = 0
         self.shield, self.executed_action = "", []  # no action yet
+        self.contact = [0.0, 0.0]
         self.trail = [(self.robot.x, self.robot.y)]
         self.path_length = 0.0
         self.scan = self._sense()
@@ -883,6 +900,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self.scan = self._sense()
         clearance, pedestrian_distance = self._clearances()
         hit_obstacle, hit_pedestrian = clearance < 0.0, pedestrian_distance < 0.0
+        self.contact = self._closing_speeds() if hit_pedestrian else [0.0, 0.0]
         touching, inside = self._score_hazards()
         completed = not (hit_obstacle or hit_pedestrian) and self.task.completed()
         distance = self._target_distance()
@@ -1155,6 +1173,7 @@ class NavEnv(gym.Env[Any, np.ndarray]):
             "path_length": self.path_length,
             "shield": self.shield,
             "executed_action": self.executed_action,
+            "pedestrian_contact": self.contact,
             "reward_terms": terms,
             "steps": self.steps,
         }
