@@ -1,10 +1,11 @@
 # configs/sac_general.yaml with the people monitor in the loop (issue 20):
 # `python train.py --config configs/sac_general_monitor.yaml [--seed K] [--run-name NAME]`.
 # The monitor (lim2n/envs/shield.py) slows or turns the policy's command where a tracked
-# person would come within 0.3 m in 2 s; the replay buffer keeps the executed action of those
-# steps (sac.store_action: executed), and each costs reward.monitor, so the policy learns to
-# need the monitor less. The held-out evaluation runs with it on too: policy and monitor are
-# scored as the system they ship as (the benchmark: --env shield.enabled=true).
+# person would come within 0.3 m in 2 s. The monitor is part of the world the policy acts in:
+# the replay buffer keeps the policy's action (sac.store_action: policy), and each step the
+# monitor changed costs reward.monitor, so the policy learns to need it less. The held-out
+# evaluation runs with it on too: policy and monitor are scored as the system they ship as
+# (the benchmark: --env shield.enabled=true).
 total_steps: 2000000
 n_envs: 2
 vec_env: dummy          # both envs in the training process: one core per run

@@ -96,7 +96,8 @@ def run_episode(
     space of the robot's), ``jerk`` (mean magnitude of the third time derivative of the
     robot's position, m/s³), ``follow_band_fraction`` and ``guide_lead_fraction`` (share of
     the steps, from the first time the robot reached the VIP, in which it led the VIP),
-    and at a collision with a person ``contact_robot_closing`` and ``contact_person_closing``
+    ``monitor_share`` (share of the steps the people monitor changed the command), and at a
+    collision with a person ``contact_robot_closing`` and ``contact_person_closing``
     (how fast each closed the gap, m/s: who walked into whom; None without one).
     """
     obs, info = env.reset(seed=seed, options=options)
@@ -105,7 +106,7 @@ def run_episode(
         shortest = env.get_wrapper_attr("shortest_path_length")()
     except AttributeError:
         shortest = None
-    steps, intrusions, leading, since_lead = 0, 0, 0, 0
+    steps, intrusions, leading, since_lead, monitored = 0, 0, 0, 0, 0
     min_ped = math.inf
     vip: list[float] = []
     positions = [list(info["pose"][:2])]
@@ -116,6 +117,7 @@ def run_episode(
         positions.append(list(info["pose"][:2]))
         min_ped = min(min_ped, float(info["pedestrian_distance"]))
         intrusions += bool(info["personal_space_intrusion"])
+        monitored += bool(info.get("shield"))
         if info["guide_leading"] or since_lead:
             since_lead += 1
             leading += bool(info["guide_leading"])
@@ -145,6 +147,7 @@ def run_episode(
         "follow_band_fraction": float(info["follow_band_fraction"]),
         "guide_lead_fraction": leading / since_lead if since_lead else None,
         "mean_vip_distance": float(np.mean(vip)) if vip else None,
+        "monitor_share": monitored / steps,
         "contact_robot_closing": float(contact[0]) if contact else None,
         "contact_person_closing": float(contact[1]) if contact else None,
     }
@@ -196,6 +199,7 @@ MEAN_KEYS = (
     "jerk",
     "follow_band_fraction",
     "guide_lead_fraction",
+    "monitor_share",
 )
 """The per-episode metrics that :func:`summarise` averages."""
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -13,9 +13,44 @@ pytest.importorskip("stable_baselines3")
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 
-from lim2n.config import ConfigError
+from lim2n.config import ConfigError, from_dict
 from lim2n.policies.callbacks import StoreExecutedActions, executed_actions
-from lim2n.policies.sac import SACConfig
+from lim2n.policies.sac import (
+    SACConfig,
+    TrainConfig,
+    collect_demonstrations,
+    make_vec_env,
+    resume_changes,
+    train,
+)
+
+# A small apartment run, crowded enough that the monitor steps in within a few hundred steps.
+CROWDED = {"pedestrians": {"count": 8, "orca_robot_margin": 0.0}, "shield": {"enabled": True}}
+
+
+def tiny(folder: Any, store: str, monitor: bool = True, **changes: Any) -> TrainConfig:
+    env = {**CROWDED, "max_steps": 100} if monitor else {"max_steps": 100}
+    return from_dict(
+        TrainConfig,
+        {
+            "total_steps": 120,
+            "n_envs": 1,
+            "vec_env": "dummy",
+            "eval_every": 0,
+            "checkpoint_every": 1000,
+            "out_dir": str(folder),
+            "run_name": "run",
+            "env": env,
+            "sac": {
+                "store_action": store,
+                "learning_starts": 50,
+                "batch_size": 16,
+                "buffer_size": 1000,
+                "net_arch": [16, 16],
+            },
+            **changes,
+        },
+    )
 
 
 class Monitored(gym.Env):
@@ -81,3 +116,65 @@ def test_executed_actions_replaces_only_the_changed_rows() -> None:
 def test_store_action_is_checked() -> None:
     with pytest.raises(ConfigError, match="store_action"):
         SACConfig(store_action="both")
+    # The penalty for the policy's unsafe action must not land on the monitor's safe one.
+    with pytest.raises(ConfigError, match=r"executed with reward\.monitor in env"):
+        from_dict(
+            TrainConfig,
+            {"env": {**CROWDED, "reward": {"monitor": -0.1}}, "sac": {"store_action": "executed"}},
+        )
+    from_dict(TrainConfig, {"env": {**CROWDED, "reward": {"monitor": -0.1}}})  # policy: fine
+    # Without the monitor the penalty is never paid, so nothing to refuse.
+    from_dict(
+        TrainConfig, {"env": {"reward": {"monitor": -0.1}}, "sac": {"store_action": "executed"}}
+    )
+
+
+class Probe(BaseCallback):
+    """The callbacks the run's learn got (what collect_rollouts calls each step)."""
+
+    names: ClassVar[list[str]] = []
+
+    def _on_step(self) -> bool:
+        Probe.names = [type(c).__name__ for c in self.locals["callback"].callbacks]
+        return True
+
+
+@pytest.mark.parametrize(
+    ("store", "monitor", "added"),
+    [("executed", True, True), ("policy", True, False), ("executed", False, False)],
+)
+def test_train_stores_executed_actions_only_when_asked_and_monitored(
+    tmp_path: Any, store: str, monitor: bool, added: bool
+) -> None:
+    Probe.names = []
+    train(tiny(tmp_path, store, monitor), progress_bar=False, callbacks=[Probe()])
+    assert ("StoreExecutedActions" in Probe.names) is added
+    assert "Probe" in Probe.names
+
+
+def test_demonstrations_store_the_executed_action(tmp_path: Any) -> None:
+    buffers = {}
+    for store in ("policy", "executed"):
+        cfg = tiny(tmp_path / store, store)
+        env = make_vec_env(cfg, in_process=True)
+        model = SAC(
+            "MlpPolicy" if cfg.env.observation.flatten else "MultiInputPolicy",
+            env,
+            buffer_size=1000,
+            seed=0,
+        )
+        collect_demonstrations(model, cfg, 300)
+        buffers[store] = model.replay_buffer
+        env.close()
+    policy, executed = buffers["policy"], buffers["executed"]
+    # The same episodes (the stored action does not steer them): only changed rows differ.
+    np.testing.assert_array_equal(policy.rewards[:300], executed.rewards[:300])
+    differ = np.any(policy.actions[:300] != executed.actions[:300], axis=-1)
+    assert differ.any() and not differ.all()
+
+
+def test_a_resume_may_change_store_action(tmp_path: Any) -> None:
+    run, cfg = tiny(tmp_path, "policy"), tiny(tmp_path, "executed")
+    assert resume_changes(run, cfg, tmp_path / "none.zip", {}) == {
+        "sac.store_action": ("policy", "executed")
+    }

@@ -20,8 +20,9 @@ It reads what a person tracker gives (positions, velocities, radii), the scan an
 robot's own velocity, so the hardware bridge runs the same function (:func:`shield_state`).
 The env applies it when ``shield.enabled`` and reports ``info["shield"]`` (``""``, ``"slowed"``
 or ``"turned"``) and ``info["executed_action"]``, the normalised action the base got.
-Policies are trained with it off: SAC would store the policy's action for a step the
-monitor changed.
+A run may train with it on (``configs/sac_general_monitor.yaml``): ``reward.monitor`` is
+paid for each step it changed, and ``sac.store_action`` says whether the replay buffer keeps
+the policy's action or the executed one.
 """
 
 from __future__ import annotations

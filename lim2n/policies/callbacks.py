@@ -78,12 +78,15 @@ class StoreExecutedActions(BaseCallback):
 
 class EpisodeStatsCallback(BaseCallback):
     """Logs, over the last ``window`` training episodes, the mean of each reward term per
-    episode and the rates of success, collisions and the three failures (``episode/*``)."""
+    episode, the rates of success, collisions and the three failures, and the share of steps
+    the people monitor changed (``episode/*``)."""
 
     def __init__(self, window: int = 100) -> None:
         super().__init__()
         self.window = window
         self.terms: dict[int, dict[str, float]] = defaultdict(lambda: defaultdict(float))
+        self.monitored: dict[int, list[int]] = defaultdict(lambda: [0, 0])
+        """Per env: steps the people monitor changed, steps, in the episode under way."""
         self.history: deque[dict[str, float]] = deque(maxlen=window)
 
     def _on_step(self) -> bool:
@@ -92,8 +95,12 @@ class EpisodeStatsCallback(BaseCallback):
         for i, (info, done) in enumerate(zip(infos, dones, strict=True)):
             for k, v in info.get("reward_terms", {}).items():
                 self.terms[i][k] += v
+            self.monitored[i][0] += bool(info.get("shield"))
+            self.monitored[i][1] += 1
             if done:
                 row = {f"reward_{k}": v for k, v in self.terms.pop(i).items()}
+                changed, steps = self.monitored.pop(i)
+                row["monitor_share"] = changed / steps
                 row.update({name: float(info.get(key, False)) for name, key in FLAGS.items()})
                 self.history.append(row)
         if self.history and any(dones):
@@ -198,6 +205,8 @@ class PeriodicEval(BaseCallback):
         summary = summarise(runs)
         for key in ("success_rate", "collision", "alpha", "beta", "gamma", "timeout"):
             self.logger.record(f"eval/{key}", summary[key])
+        if summary["monitor_share"]:  # the people monitor ran and changed commands
+            self.logger.record("eval/monitor_share", summary["monitor_share"])
         path = self.run_dir / "eval.csv"
         fresh = not path.exists()
         with path.open("a", newline="") as fh:

@@ -20,7 +20,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import FrameType
-from typing import IO, Any
+from typing import IO, Any, Literal
 
 import yaml
 
@@ -96,10 +96,14 @@ class SACConfig:
     algorithm and API in JAX, held to one CPU thread; ``pip install 'lim2n[sbx]'``). SBX
     flattens a Dict observation into one MLP input, as ``mlp`` does, and has no ``cnn1d``.
     A saved model is bound to its kind: resume and init_from need the same ``algo``."""
-    store_action: str = "executed"
+    store_action: Literal["policy", "executed"] = "policy"
     """What the replay buffer keeps of a step the people monitor changed (``env.shield``):
-    ``executed`` (the action the base got, ``info["executed_action"]``: the transition
-    that happened) or ``policy`` (the policy's, as if the monitor were part of the world)."""
+    ``policy`` (the policy's action, as SAC does: the monitor is part of the world the policy
+    acts in, and ``reward.monitor`` teaches it to need the monitor less) or ``executed`` (the
+    action the base got, ``info["executed_action"]``: the critic learns what the base did,
+    as from a demonstration). ``executed`` cannot go with a ``reward.monitor`` penalty: the
+    penalty, paid for the policy's unsafe action, would land on the safe one the monitor
+    chose. Not bound to the model: a resume may change it."""
 
     def __post_init__(self) -> None:
         _refuse_huge_ints(self, "sac")
@@ -194,6 +198,19 @@ class TrainConfig:
                 "sac.extractor: cnn1d needs a Dict observation with a scan; set "
                 "env.observation.flatten: false and include the scan type, or use mlp"
             )
+        if self.sac.store_action == "executed":
+            paid = [
+                where
+                for where, env in self._envs()
+                if env.shield.enabled and env.reward.monitor != 0.0
+            ]
+            if paid:
+                raise ConfigError(
+                    f"sac.store_action: executed with reward.monitor in {', '.join(paid)}: the "
+                    "penalty for the policy's unsafe action would land on the safe action the "
+                    "monitor chose; use store_action: policy with the penalty, or set "
+                    "reward.monitor: 0"
+                )
         if self.vec_env not in ("subproc", "dummy"):
             raise ConfigError(f"vec_env must be 'subproc' or 'dummy', got {self.vec_env!r}")
         last = 0
@@ -216,6 +233,16 @@ class TrainConfig:
                     f"eval_env changes {', '.join(changed)}; the evaluation may change only "
                     "what episodes draw, the task, the reward and max_steps"
                 )
+
+    def _envs(self) -> list[tuple[str, EnvConfig]]:
+        """Every env training plays, by where it is written: the curriculum's stages and the
+        env section."""
+        stages = [(f"curriculum[{i}].env", self.stage_env(i)) for i in range(len(self.curriculum))]
+        return [*stages, ("env", self.env)]
+
+    def monitored(self) -> bool:
+        """Whether any env training plays runs the people monitor."""
+        return any(env.shield.enabled for _, env in self._envs())
 
     def evaluation_env(self) -> EnvConfig:
         """The env of the held-back evaluation: the env section with ``eval_env``."""
@@ -335,7 +362,7 @@ def collect_demonstrations(
         actions = np.stack([p(None) for p in planners])
         step: Any = env.step(actions)
         new_obs, rewards, dones, infos = step
-        if cfg.sac.store_action == "executed":
+        if cfg.sac.store_action == "executed":  # as StoreExecutedActions does for SAC's own
             actions = executed_actions(actions, infos)
         # A finished env's new_obs is already the next episode's first: store the true end.
         next_obs = (
@@ -410,6 +437,8 @@ def _diff(a: Any, b: Any, prefix: str = "") -> dict[str, tuple[Any, Any]]:
 
 # Set again by every resume (the run folder a checkpoint lies in), never a change.
 _WHERE_FIELDS = ("out_dir", "run_name")
+# Read from the config by every segment, not restored from the checkpoint by SB3.
+_UNBOUND_SAC = ("sac.store_action",)
 
 
 def resume_changes(
@@ -419,8 +448,9 @@ def resume_changes(
     (whose SB3 ``data``, :func:`~lim2n.policies.sb3.model_zip_data`) continues, by dotted key.
 
     Refused with a :class:`ConfigError` naming them: what the saved model is bound to (the
-    env's policy fields and fixed world, :meth:`EnvConfig.fixed_changes`; the whole ``sac``
-    section, which SB3 restores from the checkpoint whatever the config says), how the run
+    env's policy fields and fixed world, :meth:`EnvConfig.fixed_changes`; the ``sac``
+    section, which SB3 restores from the checkpoint whatever the config says, but for
+    ``store_action``), how the run
     began (``init_from``, ``demo_steps``), and ``n_envs`` when the checkpoint's replay buffer,
     filled one row per vector step, comes with it. The rest (``total_steps`` to extend the
     run, ``seed`` for fresh episodes, the episodes the env draws, the reward, evaluation and
@@ -431,7 +461,11 @@ def resume_changes(
         if k.split(".")[0] not in _WHERE_FIELDS
     }
     bound = [f"env.{k}" for k in run.env.fixed_changes(cfg.env)]
-    bound += [k for k in changes if k.startswith("sac.") or k in ("init_from", "demo_steps")]
+    bound += [
+        k
+        for k in changes
+        if (k.startswith("sac.") and k not in _UNBOUND_SAC) or k in ("init_from", "demo_steps")
+    ]
     saved_envs = data.get("n_envs")
     if (
         cfg.n_envs != saved_envs
@@ -689,7 +723,7 @@ def train(
                 CheckpointTimes(run_dir / "checkpoints", checkpoints.save_freq, offset),
                 EpisodeStatsCallback(),
             ]
-            if cfg.sac.store_action == "executed":
+            if cfg.sac.store_action == "executed" and cfg.monitored():
                 own.append(StoreExecutedActions())
             if cfg.keep_replay_buffers:
                 own.append(PruneReplayBuffers(run_dir / "checkpoints", cfg.keep_replay_buffers))
