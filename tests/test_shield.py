@@ -199,3 +199,46 @@ def test_a_person_walking_into_a_standing_robot_closed_the_gap():
     assert info["collision_pedestrian"]
     robot, person = info["pedestrian_contact"]
     assert robot == pytest.approx(0.0) and person > 0.3
+
+
+def test_people_contacts_splits_by_who_closed_the_gap(tmp_path: Any, capsys: Any) -> None:
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "benchmarks" / "people_contacts.py"
+    spec = importlib.util.spec_from_file_location("people_contacts", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    base = {"scenario": "crowd", "method": "lim2n"}
+    episodes = [
+        {
+            **base,
+            "collision_pedestrian": True,
+            "contact_robot_closing": 0.5,
+            "contact_person_closing": 0.1,
+        },
+        {
+            **base,
+            "collision_pedestrian": True,
+            "contact_robot_closing": -0.2,
+            "contact_person_closing": 0.6,
+        },
+        {**base, "collision_pedestrian": True},  # a run older than the contact fields
+        {**base, "collision_pedestrian": False},
+    ]
+    row = module.split(episodes)[("crowd", "lim2n")]
+    assert (row["episodes"], row["people"], row["robot"], row["person"], row["away"]) == (
+        4,
+        3,
+        1,
+        1,
+        1,
+    )
+    assert row["unknown"] == 1
+    (tmp_path / "episodes.json").write_text(json.dumps(episodes))
+    assert module.main([str(tmp_path)]) == 0
+    assert "| crowd | lim2n | 4 | 3 (75%) | 50% | 50% | 50% |" in capsys.readouterr().out
+    (tmp_path / "episodes.json").write_text("{")
+    assert module.main([str(tmp_path)]) == 2
