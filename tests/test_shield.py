@@ -201,7 +201,7 @@ def test_a_person_walking_into_a_standing_robot_closed_the_gap():
     assert robot == pytest.approx(0.0) and person > 0.3
 
 
-def test_people_contacts_splits_by_who_closed_the_gap(tmp_path: Any, capsys: Any) -> None:
+def test_people_contacts_splits_by_who_closed_the_gap(tmp_path, capsys):
     import importlib.util
     import json
     from pathlib import Path
