@@ -63,3 +63,16 @@ def test_a_resumed_evaluation_keeps_its_grid_and_its_best(tmp_path: Path) -> Non
     callback.on_training_start({}, {})
     assert callback.last == 50_000, "the next evaluation at 75k, not at once"
     assert callback.best == (0.5, -0.1)
+
+
+def test_checkpoints_and_evaluations_read_one_clock() -> None:
+    from lim2n.policies.callbacks import CheckpointTimes, PeriodicEval, TrainClock
+
+    clock = TrainClock(offset=100.0)
+    clock.start()
+    at = clock._t0 + 5.0
+    assert clock.elapsed(at) == 105.0
+    times = CheckpointTimes(Path("."), 10, clock)
+    evaluation = PeriodicEval({}, Path("."), 25_000, 1, 0, clock=clock)
+    assert times.clock is evaluation.clock is clock
+    assert PeriodicEval({}, Path("."), 25_000, 1, 0).clock.offset == 0.0

@@ -137,6 +137,24 @@ class Curriculum(BaseCallback):
         return True
 
 
+class TrainClock:
+    """The wall time a run has trained: ``offset`` (earlier segments, demonstrations) plus
+    the seconds since :meth:`start`. One clock for a run's callbacks, so that a checkpoint's
+    time and an evaluation's read the same time."""
+
+    def __init__(self, offset: float = 0.0) -> None:
+        self.offset = offset
+        self._t0 = time.time()
+
+    def start(self) -> None:
+        """Start this segment (at the start of learning; starting again restarts it)."""
+        self._t0 = time.time()
+
+    def elapsed(self, at: float | None = None) -> float:
+        """Seconds trained up to ``at`` (a ``time.time()``; default now)."""
+        return self.offset + (time.time() if at is None else at) - self._t0
+
+
 class PeriodicEval(BaseCallback):
     """Every ``every`` env steps, runs ``episodes`` episodes on held-back seeds with the
     deterministic policy; logs ``eval/*``, appends to ``eval.csv`` (with the wall time trained
@@ -153,14 +171,13 @@ class PeriodicEval(BaseCallback):
         episodes: int,
         seed: int,
         stop: Callable[[], bool] = lambda: False,
-        wall_offset: float = 0.0,
+        clock: TrainClock | None = None,
     ) -> None:
         super().__init__()
         self.stop = stop
-        self.wall_offset = wall_offset
-        """Wall seconds the run spent before this segment (demonstrations, earlier
-        segments of a resumed run): ``eval.csv``'s ``train_wall_s`` counts from there."""
-        self._t0 = time.time()
+        self.clock = clock or TrainClock()
+        """The run's wall time trained (earlier segments and demonstrations in its offset):
+        ``eval.csv``'s ``train_wall_s``, shared with the checkpoints' times."""
         self.env_config = env_config
         self.run_dir = run_dir
         self.every = every
@@ -171,7 +188,7 @@ class PeriodicEval(BaseCallback):
         self._env: gym.Env[Any, Any] | None = None
 
     def _on_training_start(self) -> None:
-        self._t0 = time.time()
+        self.clock.start()
         # A resumed run evaluates on its own grid of steps, and its best model stays the
         # best until a later evaluation beats it.
         if self.every:
@@ -231,7 +248,7 @@ class PeriodicEval(BaseCallback):
                     round(summary[k], 4)
                     for k in ("success_rate", "collision", "alpha", "beta", "gamma", "timeout")
                 ]
-                + [round(time.time() - t0, 1), round(self.wall_offset + t0 - self._t0, 1)]
+                + [round(time.time() - t0, 1), round(self.clock.elapsed(t0), 1)]
             )
         score = (summary["success_rate"], -summary["collision"])
         if self.best is None or score > self.best:
@@ -289,20 +306,19 @@ def write_checkpoint_time(checkpoint: Path, steps: int, wall: float) -> None:
 
 class CheckpointTimes(BaseCallback):
     """Beside each checkpoint the CheckpointCallback saves (every ``every`` calls), the wall
-    time trained so far: ``offset`` (earlier segments, demonstrations) plus this one's."""
+    time trained so far, read from ``clock``."""
 
-    def __init__(self, folder: Path, every: int, offset: float = 0.0) -> None:
+    def __init__(self, folder: Path, every: int, clock: TrainClock) -> None:
         super().__init__()
         self.folder = folder
         self.every = every
-        self.offset = offset
-        self._t0 = time.time()
+        self.clock = clock
 
     def _on_training_start(self) -> None:
-        self._t0 = time.time()
+        self.clock.start()
 
     def _on_step(self) -> bool:
         if self.n_calls % self.every == 0:
             path = self.folder / f"model_{self.num_timesteps}_steps.zip"
-            write_checkpoint_time(path, self.num_timesteps, self.offset + time.time() - self._t0)
+            write_checkpoint_time(path, self.num_timesteps, self.clock.elapsed())
         return True

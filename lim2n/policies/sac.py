@@ -635,6 +635,7 @@ def train(
         PruneReplayBuffers,
         StopOnRequest,
         StoreExecutedActions,
+        TrainClock,
         checkpoint_time,
         write_checkpoint_time,
     )
@@ -717,10 +718,11 @@ def train(
                 + float(previous.get("demo_wall_time_s", 0.0))
                 + float(demos.get("demo_wall_time_s", 0.0))
             )
+            clock = TrainClock(offset)  # the checkpoints' and the evaluations' time
             own = [
                 StopOnRequest(stop.requested),
                 checkpoints,
-                CheckpointTimes(run_dir / "checkpoints", checkpoints.save_freq, offset),
+                CheckpointTimes(run_dir / "checkpoints", checkpoints.save_freq, clock),
                 EpisodeStatsCallback(),
             ]
             if cfg.sac.store_action == "executed" and cfg.monitored():
@@ -739,7 +741,7 @@ def train(
                         cfg.eval_episodes,
                         cfg.eval_seed,
                         stop=stop.requested,
-                        wall_offset=offset,
+                        clock=clock,
                     )
                 )
             t0 = time.time()
@@ -757,7 +759,7 @@ def train(
             # A signal during the last step stops nothing: the run is complete.
             if stop.received and model.num_timesteps < cfg.total_steps:
                 saved = _save_checkpoint(model, run_dir)
-                write_checkpoint_time(saved, int(model.num_timesteps), offset + time.time() - t0)
+                write_checkpoint_time(saved, int(model.num_timesteps), clock.elapsed())
                 stopped = {"stopped_by": stop.received, "resume_from": str(saved)}
             with _replacing(run_dir / "model.zip") as fh:
                 model.save(fh)
