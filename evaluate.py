@@ -86,6 +86,15 @@ def _main(argv: Sequence[str] | None) -> int:
         "--report-only", action="store_true", help="run nothing: rewrite OUT's summary, "
         "results.md and figures from OUT/episodes.json (e.g. after a change to the report)",
     )  # fmt: skip
+    parser.add_argument(
+        "--ray", metavar="ADDRESS", help="run the episodes as Ray tasks: 'local' (a Ray runtime "
+        "on this machine, --workers CPUs), 'auto', HOST:PORT or ray://HOST:PORT (a cluster); "
+        "needs pip install 'lim2n[ray]'",
+    )  # fmt: skip
+    parser.add_argument(
+        "--resume", metavar="DIR", help="go on with the stopped run in DIR (its --out): its "
+        "settings from DIR/episodes.jsonl, only the missing episodes run",
+    )  # fmt: skip
     parser.add_argument("--policy", help="instead: evaluate one policy on random Nav-v0 episodes")
     parser.add_argument(
         "--map", nargs="+", help="the benchmark's maps (built-in maps with a test set); with "
@@ -104,6 +113,12 @@ def _main(argv: Sequence[str] | None) -> int:
     args = parser.parse_args(argv)
     if args.map and args.policy and len(args.map) > 1:
         raise _Refused("--policy takes one --map (random episodes on that map)")
+    if args.policy and (args.ray or args.resume):
+        raise _Refused("--ray and --resume are for the benchmark, not for --policy")
+    if args.resume and args.report_only:
+        raise _Refused("--resume runs the missing episodes; --report-only runs none: give one")
+    if args.resume and "--out" in " ".join(argv if argv is not None else sys.argv[1:]):
+        raise _Refused("--resume DIR writes to DIR; leave out --out")
     if args.policy:
         from lim2n.bench import evaluate, policy_env_config
         from lim2n.cli import map_reference
@@ -132,27 +147,39 @@ def _main(argv: Sequence[str] | None) -> int:
         six = [t for t in args.tests if t.isdigit()]
         extra = [t for t in args.tests if not t.isdigit()]
     try:
-        cfg = EvalConfig.load(
-            path,
-            {
-                "methods": args.method,
-                "scenarios": args.scenario,
-                "maps": args.map,
-                "tests": six if args.tests else None,
-                "extra_tests": extra,
-                "episodes": args.episodes,
-                "seed": args.seed,
-                "model": args.model,
-                "told": args.told,
-                "workers": args.workers,
-                "env": tuple(args.env) or None,
-            },
-        )
-        out = Path(args.out)
+        overrides = {
+            "methods": args.method,
+            "scenarios": args.scenario,
+            "maps": args.map,
+            "tests": six if args.tests else None,
+            "extra_tests": extra,
+            "episodes": args.episodes,
+            "seed": args.seed,
+            "model": args.model,
+            "told": args.told,
+            "workers": args.workers,
+            "env": tuple(args.env) or None,
+        }
+        if args.resume:
+            from lim2n.bench.journal import header
+            from lim2n.config import from_dict, with_overrides
+
+            # The stopped run's settings (how it was spread out is not among them).
+            run = {k: v for k, v in header(Path(args.resume)).items() if k != "model_sha256"}
+            cfg = with_overrides(from_dict(EvalConfig, run), overrides)
+        else:
+            cfg = EvalConfig.load(path, overrides)
+        out = Path(args.resume or args.out)
         if args.report_only:
             results = _episodes(out / "episodes.json")
         else:
-            results = run_benchmark(cfg, progress=not args.no_progress)
+            results = run_benchmark(
+                cfg,
+                progress=not args.no_progress,
+                out=out,
+                resume=bool(args.resume),
+                ray=args.ray or "",
+            )
     except (ValueError, OSError, ImportError) as exc:
         return _refuse(exc)
     summary = write_report(cfg, results, out)

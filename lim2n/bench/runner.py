@@ -27,6 +27,7 @@ from typing import Any
 import gymnasium as gym
 
 import lim2n  # noqa: F401  (registers the envs)
+from lim2n.bench import journal
 from lim2n.config import ConfigError, apply_settings, load_config, with_overrides
 from lim2n.envs.config import EnvConfig
 from lim2n.envs.scenarios import BenchmarkTest, Scenario, head_count, maps_with_tests
@@ -218,25 +219,61 @@ def jobs(cfg: EvalConfig) -> list[dict[str, Any]]:
     return out
 
 
-def run_benchmark(cfg: EvalConfig, progress: bool = True) -> list[dict[str, Any]]:
-    """Run every episode of ``cfg`` in ``cfg.workers`` processes; episode results."""
-    if any(m != "planner_with_ci" for m in cfg.methods) and not Path(cfg.model).is_file():
+def run_benchmark(
+    cfg: EvalConfig,
+    progress: bool = True,
+    out: Path | None = None,
+    resume: bool = False,
+    ray: str = "",
+) -> list[dict[str, Any]]:
+    """Run every episode of ``cfg``; episode results.
+
+    Where: ``cfg.workers`` local processes, or with ``ray`` (``local``, ``auto``,
+    ``HOST:PORT``, ``ray://HOST:PORT``) Ray tasks (:mod:`lim2n.bench.ray_runner`). With
+    ``out``, each finished episode goes into ``out``'s journal as it arrives
+    (:mod:`lim2n.bench.journal`); with ``resume`` too, the episodes already there are kept
+    and only the missing ones run."""
+    needs_model = any(m != "planner_with_ci" for m in cfg.methods)
+    if needs_model and not Path(cfg.model).is_file():
         raise ConfigError(
             f"model {cfg.model}: no such file; train one (python train.py) or pass --model"
         )
+    if resume and out is None:
+        raise ConfigError("resume needs the run's out folder")
     todo = jobs(cfg)
     results: list[dict[str, Any]] = []
+    if resume and out is not None:
+        wanted = {journal.key(j) for j in todo}
+        results = [r for r in journal.read(out, journal.identity(cfg)) if journal.key(r) in wanted]
+        done = {journal.key(r) for r in results}
+        todo = [j for j in todo if journal.key(j) not in done]
+    book = journal.Journal(out, journal.identity(cfg), resume) if out is not None else None
     bar = _progress(len(todo), progress)
-    if cfg.workers == 1:
-        for job in todo:
-            results.append(_run(job))
-            bar(1)
-    else:
-        with mp.get_context("spawn").Pool(cfg.workers) as pool:
-            for res in pool.imap_unordered(_run, todo, chunksize=1):
-                results.append(res)
-                bar(1)
-    bar(0, close=True)
+
+    def finished(result: dict[str, Any]) -> None:
+        results.append(result)
+        if book is not None:
+            book.add(result)
+        bar(1)
+
+    try:
+        if not todo:
+            pass
+        elif ray:
+            from lim2n.bench.ray_runner import run_on_ray
+
+            run_on_ray(todo, ray, cfg.workers, cfg.model if needs_model else None, finished)
+        elif cfg.workers == 1:
+            for job in todo:
+                finished(_run(job))
+        else:
+            with mp.get_context("spawn").Pool(cfg.workers) as pool:
+                for res in pool.imap_unordered(_run, todo, chunksize=1):
+                    finished(res)
+    finally:
+        bar(0, close=True)
+        if book is not None:
+            book.close()
     order = {s: i for i, s in enumerate(cfg.scenarios)}
     maps = {m: i for i, m in enumerate(cfg.maps)}
     results.sort(

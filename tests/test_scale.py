@@ -1,0 +1,165 @@
+"""The benchmark spread out: its journal and --resume, and Ray (a local runtime and a real
+two-CPU cluster that the tests start with ``ray start --head`` and stop with ``ray stop``)."""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import io
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+# A small sweep with both kinds of method (the planner, and the SAC model that travels to
+# the workers): 2 maps x 2 scenarios x 2 tests x 2 methods x 1 episode.
+SWEEP = [
+    "--quick",
+    "--scenario", "static", "pedestrian",
+    "--method", "lim2n", "planner_with_ci",
+    "--tests", "1", "follow",
+    "--no-progress",
+]  # fmt: skip
+EPISODES = 16
+
+
+def evaluate(argv: list[str]) -> tuple[int, str]:
+    """evaluate.py's main in this process: its exit status and stderr."""
+    spec = importlib.util.spec_from_file_location("lim2n_evaluate_scale", ROOT / "evaluate.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = module.main(argv)
+    return code, err.getvalue()
+
+
+def journal_lines(folder: Path) -> list[str]:
+    return (folder / "episodes.jsonl").read_text().splitlines()
+
+
+@pytest.fixture(scope="module")
+def local_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The sweep on the local process pool: the reference."""
+    out = tmp_path_factory.mktemp("local")
+    code, err = evaluate([*SWEEP, "--out", str(out)])
+    assert code == 0, err
+    return out
+
+
+def test_every_episode_is_in_the_journal(local_run: Path) -> None:
+    lines = journal_lines(local_run)
+    head = json.loads(lines[0])
+    assert head["format"] == "lim2n-benchmark-journal/1"
+    assert head["run"]["scenarios"] == ["static", "pedestrian"] and head["run"]["model_sha256"]
+    assert len(lines) == 1 + EPISODES
+
+
+def test_resume_runs_only_what_is_missing(local_run: Path, tmp_path: Path) -> None:
+    out = tmp_path / "stopped"
+    shutil.copytree(local_run, out)
+    lines = journal_lines(local_run)
+    # Stopped after 5 episodes, in the middle of writing the sixth.
+    (out / "episodes.jsonl").write_text("\n".join(lines[:6]) + "\n" + lines[6][:40])
+    (out / "summary.json").unlink()
+    code, err = evaluate(["--resume", str(out), "--no-progress", "--workers", "1"])
+    assert code == 0, err
+    assert (out / "summary.json").read_text() == (local_run / "summary.json").read_text()
+    rows = journal_lines(out)[1:]
+    assert rows[5] == lines[6][:40]  # the cut line stays, unread
+    assert len([json.loads(x) for x in rows[:5] + rows[6:]]) == EPISODES  # 5 kept + 11 run
+
+
+def test_resume_refuses_other_settings_and_missing_journals(
+    local_run: Path, tmp_path: Path
+) -> None:
+    code, err = evaluate(["--resume", str(local_run), "--episodes", "2"])
+    assert code == 2 and "differs in episodes" in err
+    code, err = evaluate(["--resume", str(tmp_path)])
+    assert code == 2 and "no episodes.jsonl there" in err
+    code, err = evaluate(["--resume", str(local_run), "--out", str(tmp_path)])
+    assert code == 2 and "leave out --out" in err
+
+
+def test_ray_addresses_that_cannot_work_are_refused_at_once(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]  # free: nothing listens there once closed
+    code, err = evaluate([*SWEEP, "--out", str(tmp_path), "--ray", f"127.0.0.1:{port}"])
+    assert code == 2 and "nothing answers there" in err
+    code, err = evaluate([*SWEEP, "--out", str(tmp_path), "--ray", "no-port"])
+    assert code == 2 and "not an address" in err
+
+
+def test_ray_local_gives_the_local_summary(local_run: Path, tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    code, err = evaluate([*SWEEP, "--out", str(tmp_path), "--ray", "local"])
+    assert code == 0, err
+    assert (tmp_path / "summary.json").read_text() == (local_run / "summary.json").read_text()
+
+
+def _ray_running() -> bool:
+    """Whether this machine already runs a Ray cluster (``ray stop`` would end it too)."""
+    return Path(os.environ.get("TMPDIR", "/tmp"), "ray", "ray_current_cluster").is_file()
+
+
+@pytest.fixture(scope="module")
+def cluster() -> Any:
+    """A real Ray cluster on 127.0.0.1 with 2 CPUs, started and stopped by the test."""
+    pytest.importorskip("ray")
+    ray_cli = Path(sys.executable).with_name("ray")
+    if not ray_cli.is_file():
+        pytest.skip(f"no ray command beside {sys.executable}")
+    if _ray_running():
+        pytest.skip("a Ray cluster already runs on this machine; its ray stop would end it")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    start = [
+        str(ray_cli), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
+        "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats",
+    ]  # fmt: skip
+    subprocess.run(start, check=True, capture_output=True, timeout=180)
+    try:
+        yield f"127.0.0.1:{port}"
+    finally:
+        subprocess.run([str(ray_cli), "stop", "--force"], capture_output=True, timeout=180)
+
+
+def test_a_cluster_gives_the_local_summary_and_resumes(
+    cluster: str, local_run: Path, tmp_path: Path
+) -> None:
+    code, err = evaluate([*SWEEP, "--out", str(tmp_path), "--ray", cluster])
+    assert code == 0, err
+    assert (tmp_path / "summary.json").read_text() == (local_run / "summary.json").read_text()
+    lines = journal_lines(tmp_path)
+    (tmp_path / "episodes.jsonl").write_text("\n".join(lines[:4]) + "\n")
+    code, err = evaluate(["--resume", str(tmp_path), "--no-progress", "--ray", cluster])
+    assert code == 0, err
+    assert (tmp_path / "summary.json").read_text() == (local_run / "summary.json").read_text()
+
+
+def test_a_dead_workers_task_is_retried(cluster: str, tmp_path: Path) -> None:
+    from lim2n.bench import EvalConfig, jobs
+    from lim2n.bench.ray_runner import run_on_ray
+
+    cfg = EvalConfig.load(
+        ROOT / "configs" / "eval" / "quick.yaml",
+        {"scenarios": ["static"], "methods": ["planner_with_ci"], "tests": ["1"],
+         "extra_tests": []},
+    )  # fmt: skip
+    todo = jobs(cfg)
+    marker = tmp_path / "died"
+    results: list[dict[str, Any]] = []
+    run_on_ray(todo, cluster, 2, None, results.append, fail_once=str(marker))
+    assert marker.is_file()  # a worker died in its first task...
+    assert sorted(r["map"] for r in results) == sorted(j["map"] for j in todo)  # ...none lost
