@@ -74,6 +74,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--out-dir", help="override out_dir")
     parser.add_argument("--resume", help="checkpoint .zip in a run folder to continue from")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--seeds", nargs="+", type=_count("seed"), metavar="K", help="one run per seed, in "
+        "OUT_DIR/RUN_NAME/seed-K/, and OUT_DIR/RUN_NAME/seeds.json with their held-out success",
+    )  # fmt: skip
+    parser.add_argument(
+        "--ray", metavar="ADDRESS", help="with --seeds: the runs as Ray tasks, on 'local' (a "
+        "Ray runtime here), 'auto', HOST:PORT or ray://HOST:PORT; pip install 'lim2n[ray]'",
+    )  # fmt: skip
     parser.add_argument("--map", help=f"override env.world.map: {MAP_HELP}")
     parser.add_argument(
         "--set",
@@ -162,15 +170,49 @@ def _refuse(exc: BaseException) -> int:
     return 2
 
 
+def _train_seeds(args: argparse.Namespace, cfg: TrainConfig) -> int:
+    """``--seeds``: one run per seed (:mod:`lim2n.policies.seeds`), and their summary."""
+    import time
+
+    from lim2n.policies.seeds import SUMMARY, train_seeds
+
+    name = cfg.run_name or f"seeds-{time.strftime('%Y%m%d-%H%M%S')}"
+    try:
+        summary = train_seeds(cfg, list(args.seeds), name, args.ray or "", not args.no_progress)
+    except (InputError, OSError, ImportError) as exc:
+        return _refuse(exc)
+    for seed, run in summary["seeds"].items():
+        if run["evaluations"]:
+            print(
+                f"seed {seed}: held-out success {run['last_success']:.0%} at "
+                f"{run['last_steps']} steps (best {run['best_success']:.0%} at "
+                f"{run['best_steps']})"
+            )
+        else:
+            print(f"seed {seed}: no held-out evaluation (eval_every: 0, or a short run)")
+    for what in ("last_success", "best_success"):
+        if what in summary:
+            s = summary[what]
+            print(f"{what.replace('_', ' ')}: {s['mean']:.1%} ± {s['sd']:.1%} over {s['n']} seeds")
+    print(f"runs: {Path(cfg.out_dir) / name}/seed-K, summary: {Path(cfg.out_dir) / name / SUMMARY}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Train (or resume) one run; 0 when it finished or was stopped and saved, 2 on a bad
     argument or config, 130 on a Ctrl-C before training began."""
     try:
         try:
             args = build_parser().parse_args(argv)
+            if args.ray and not args.seeds:
+                raise _Refused("--ray trains several seeds at once: give --seeds K [K ...]")
+            if args.seeds and (args.resume or args.seed is not None):
+                raise _Refused("--seeds starts new runs: leave out --resume and --seed")
             cfg, base = _configs(args)
         except (_Refused, InputError, OSError) as exc:
             return _refuse(exc)
+        if args.seeds:
+            return _train_seeds(args, cfg)
         try:
             run_dir = train(cfg, resume=args.resume, progress_bar=not args.no_progress)
         except InputError as exc:

@@ -163,3 +163,71 @@ def test_a_dead_workers_task_is_retried(cluster: str, tmp_path: Path) -> None:
     run_on_ray(todo, cluster, 2, None, results.append, fail_once=str(marker))
     assert marker.is_file()  # a worker died in its first task...
     assert sorted(r["map"] for r in results) == sorted(j["map"] for j in todo)  # ...none lost
+
+
+TINY_RUN = """\
+total_steps: 200
+n_envs: 1
+vec_env: dummy
+checkpoint_every: 1000
+eval_every: 100
+eval_episodes: 2
+env: {max_steps: 50}
+sac: {learning_starts: 50, batch_size: 16, buffer_size: 1000, net_arch: [16, 16]}
+"""
+
+
+def train_main(argv: list[str]) -> tuple[int, str, str]:
+    """train.py's main in this process: its exit status, stdout and stderr."""
+    spec = importlib.util.spec_from_file_location("lim2n_train_scale", ROOT / "train.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        code = module.main(argv)
+    return code, out.getvalue(), err.getvalue()
+
+
+def seeds_run(tmp_path: Path, name: str, *extra: str) -> Path:
+    config = tmp_path / "tiny.yaml"
+    config.write_text(TINY_RUN)
+    argv = ["--config", str(config), "--out-dir", str(tmp_path), "--run-name", name]
+    code, out, err = train_main([*argv, "--seeds", "0", "1", "--no-progress", *extra])
+    assert code == 0, err
+    assert "best success: " in out and "over 2 seeds" in out
+    return tmp_path / name
+
+
+def check_seed_folders(parent: Path) -> dict[str, Any]:
+    for k in (0, 1):
+        run = parent / f"seed-{k}"
+        assert (run / "model.zip").is_file() and (run / "eval.csv").is_file()
+        saved = (run / "config.yaml").read_text()
+        assert f"seed: {k}\n" in saved and f"run_name: seed-{k}\n" in saved
+        assert f"out_dir: {parent}\n" in saved
+    summary: dict[str, Any] = json.loads((parent / "seeds.json").read_text())
+    assert set(summary["seeds"]) == {"0", "1"}
+    assert summary["seeds"]["0"]["evaluations"] == 2 and summary["best_success"]["n"] == 2
+    return summary
+
+
+def test_seeds_train_one_after_another_without_ray(tmp_path: Path) -> None:
+    check_seed_folders(seeds_run(tmp_path, "local"))
+    code, _, err = train_main(["--seeds", "0", "--seed", "3"])
+    assert code == 2 and "leave out --resume and --seed" in err
+    code, _, err = train_main(["--ray", "local"])
+    assert code == 2 and "give --seeds" in err
+    config = tmp_path / "tiny.yaml"
+    code, _, err = train_main(
+        ["--config", str(config), "--out-dir", str(tmp_path), "--run-name", "local",
+         "--seeds", "1", "2"]
+    )  # fmt: skip
+    assert code == 2 and "already has seed-1" in err
+
+
+def test_seeds_on_a_cluster_come_back_as_run_folders(cluster: str, tmp_path: Path) -> None:
+    summary = check_seed_folders(seeds_run(tmp_path, "ray", "--ray", cluster))
+    assert not list((tmp_path / "ray").rglob("*replay_buffer*"))  # left on the workers
+    local = check_seed_folders(seeds_run(tmp_path, "here"))
+    assert summary == local  # the same seeds, the same held-out scores
