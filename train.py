@@ -2,7 +2,9 @@
 
 ``python train.py --resume RUN/checkpoints/model_N_steps.zip`` goes on with the run's own
 config. Ctrl-C (or SIGTERM) stops a run after its step, saves it and prints the command that
-resumes it. A bad argument or config is one line, ``train.py: error: ...``, exit status 2.
+resumes it. ``--seeds 0 1 2 [--ray ADDRESS]`` trains one run per seed
+(:mod:`lim2n.policies.seeds`). A bad argument or config is one line, ``train.py: error:
+...``, exit status 2.
 """
 
 from __future__ import annotations
