@@ -68,7 +68,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     parser = _Parser(prog=PROG, description=__doc__)
-    parser.add_argument("--out", default="out/benchmark", help="output folder")
+    parser.add_argument("--out", help="output folder (default out/benchmark)")
     parser.add_argument(
         "--config", default=None, help="eval config (default configs/eval/default.yaml)"
     )
@@ -117,8 +117,12 @@ def _main(argv: Sequence[str] | None) -> int:
         raise _Refused("--ray and --resume are for the benchmark, not for --policy")
     if args.resume and args.report_only:
         raise _Refused("--resume runs the missing episodes; --report-only runs none: give one")
-    if args.resume and "--out" in " ".join(argv if argv is not None else sys.argv[1:]):
+    if args.resume and args.out:
         raise _Refused("--resume DIR writes to DIR; leave out --out")
+    if args.resume and (args.config or args.quick):
+        raise _Refused("--resume DIR runs DIR's own settings; leave out --config and --quick")
+    if args.report_only and args.ray:
+        raise _Refused("--report-only runs nothing; leave out --ray")
     if args.policy:
         from lim2n.bench import evaluate, policy_env_config
         from lim2n.cli import map_reference
@@ -164,22 +168,35 @@ def _main(argv: Sequence[str] | None) -> int:
             from lim2n.bench.journal import header
             from lim2n.config import from_dict, with_overrides
 
-            # The stopped run's settings (how it was spread out is not among them).
-            run = {k: v for k, v in header(Path(args.resume)).items() if k != "model_sha256"}
+            # The stopped run's settings (how it was spread out is not among them) and model.
+            head = header(Path(args.resume))
+            run = {k: v for k, v in head["run"].items() if k != "model_sha256"}
+            run["model"] = str(head.get("model") or EvalConfig().model)
             cfg = with_overrides(from_dict(EvalConfig, run), overrides)
         else:
             cfg = EvalConfig.load(path, overrides)
-        out = Path(args.resume or args.out)
+        out = Path(args.resume or args.out or "out/benchmark")
         if args.report_only:
             results = _episodes(out / "episodes.json")
         else:
-            results = run_benchmark(
-                cfg,
-                progress=not args.no_progress,
-                out=out,
-                resume=bool(args.resume),
-                ray=args.ray or "",
-            )
+            from lim2n.bench.ray_runner import RemoteError
+
+            try:
+                results = run_benchmark(
+                    cfg,
+                    progress=not args.no_progress,
+                    out=out,
+                    resume=bool(args.resume),
+                    ray=args.ray or "",
+                )
+            except (KeyboardInterrupt, RemoteError) as exc:
+                why = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"failed: {exc}"
+                print(
+                    f"{PROG}: {why}; the finished episodes are kept in {out / 'episodes.jsonl'}: "
+                    f"go on with: python evaluate.py --resume {out}",
+                    file=sys.stderr,
+                )
+                return 130 if isinstance(exc, KeyboardInterrupt) else 1
     except (ValueError, OSError, ImportError) as exc:
         return _refuse(exc)
     summary = write_report(cfg, results, out)

@@ -179,11 +179,27 @@ def _train_seeds(args: argparse.Namespace, cfg: TrainConfig) -> int:
     from lim2n.policies.seeds import SUMMARY, train_seeds
 
     name = cfg.run_name or f"seeds-{time.strftime('%Y%m%d-%H%M%S')}"
+    parent = Path(cfg.out_dir) / name
     try:
         summary = train_seeds(cfg, list(args.seeds), name, args.ray or "", not args.no_progress)
     except (InputError, OSError, ImportError) as exc:
         return _refuse(exc)
+    except KeyboardInterrupt:
+        print(
+            f"{PROG}: interrupted; the seeds that had finished are in {parent}/seed-K",
+            file=sys.stderr,
+        )
+        return 130
     for seed, run in summary["seeds"].items():
+        if run.get("failed"):
+            print(f"seed {seed}: failed on Ray: {run['failed']}")
+            continue
+        if run.get("stopped"):
+            meta = read_meta(parent / f"seed-{seed}")
+            print(
+                f"seed {seed}: stopped at {meta.get('num_timesteps')} steps; resume with: "
+                f"python train.py --resume {meta.get('resume_from')}"
+            )
         if run["evaluations"]:
             print(
                 f"seed {seed}: held-out success {run['last_success']:.0%} at "
@@ -196,7 +212,7 @@ def _train_seeds(args: argparse.Namespace, cfg: TrainConfig) -> int:
         if what in summary:
             s = summary[what]
             print(f"{what.replace('_', ' ')}: {s['mean']:.1%} ± {s['sd']:.1%} over {s['n']} seeds")
-    print(f"runs: {Path(cfg.out_dir) / name}/seed-K, summary: {Path(cfg.out_dir) / name / SUMMARY}")
+    print(f"runs: {parent}/seed-K, summary: {parent / SUMMARY}")
     return 0
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from test_train_eval import evaluate_main
 
 ROOT = Path(__file__).resolve().parents[1]
 # A small sweep with both kinds of method (the planner, and the SAC model that travels to
@@ -28,18 +29,7 @@ SWEEP = [
     "--no-progress",
 ]  # fmt: skip
 EPISODES = 16
-
-
-def evaluate(argv: list[str]) -> tuple[int, str]:
-    """evaluate.py's main in this process: its exit status and stderr."""
-    spec = importlib.util.spec_from_file_location("lim2n_evaluate_scale", ROOT / "evaluate.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        code = module.main(argv)
-    return code, err.getvalue()
+evaluate = evaluate_main  # evaluate.py's main in this process: exit status, stderr
 
 
 def journal_lines(folder: Path) -> list[str]:
@@ -87,6 +77,28 @@ def test_resume_refuses_other_settings_and_missing_journals(
     assert code == 2 and "no episodes.jsonl there" in err
     code, err = evaluate(["--resume", str(local_run), "--out", str(tmp_path)])
     assert code == 2 and "leave out --out" in err
+
+
+def test_a_stopped_run_is_not_written_over(local_run: Path, tmp_path: Path) -> None:
+    out = tmp_path / "stopped"
+    shutil.copytree(local_run, out)
+    (out / "summary.json").unlink()  # as a stop leaves it: a journal, no report
+    code, err = evaluate([*SWEEP, "--out", str(out)])
+    assert code == 2 and f"--resume {out}" in err
+    assert len(journal_lines(out)) == 1 + EPISODES  # nothing lost
+
+
+def test_a_checkpoints_run_config_travels_with_it(tmp_path: Path) -> None:
+    from lim2n.bench.ray_runner import _materialise, model_blob
+
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "config.yaml").write_text("seed: 3\n")
+    (run / "checkpoints" / "model_10_steps.zip").write_bytes(b"zip")
+    blob = model_blob(str(run / "checkpoints" / "model_10_steps.zip"))
+    assert blob["config"] == b"seed: 3\n"
+    path = Path(_materialise(blob))
+    assert path.read_bytes() == b"zip" and (path.parent / "config.yaml").read_text() == "seed: 3\n"
 
 
 def test_ray_addresses_that_cannot_work_are_refused_at_once(tmp_path: Path) -> None:
@@ -224,6 +236,14 @@ def test_seeds_train_one_after_another_without_ray(tmp_path: Path) -> None:
          "--seeds", "1", "2"]
     )  # fmt: skip
     assert code == 2 and "already has seed-1" in err
+    # Another seed beside them: seeds.json sums up all three.
+    code, _, err = train_main(
+        ["--config", str(config), "--out-dir", str(tmp_path), "--run-name", "local",
+         "--seeds", "2", "--no-progress"]
+    )  # fmt: skip
+    assert code == 0, err
+    summary = json.loads((tmp_path / "local" / "seeds.json").read_text())
+    assert set(summary["seeds"]) == {"0", "1", "2"} and summary["best_success"]["n"] == 3
 
 
 def test_seeds_on_a_cluster_come_back_as_run_folders(cluster: str, tmp_path: Path) -> None:

@@ -21,8 +21,9 @@ _FORMAT = "lim2n-benchmark-journal/1"
 KEY = ("map", "scenario", "method", "test", "episode")
 """What names an episode of a run (its seed follows from ``episode``)."""
 
-# Settings that say how a run is spread out, not what it measures.
-_HOW = ("workers",)
+# Settings that say how a run is spread out, or where its model file lies (its digest names
+# the model), not what it measures.
+_HOW = ("workers", "model")
 
 
 def key(row: dict[str, Any]) -> tuple[Any, ...]:
@@ -43,19 +44,30 @@ def file_digest(path: str | Path) -> str:
 
 
 def identity(cfg: Any) -> dict[str, Any]:
-    """What a run measures: its settings (an ``EvalConfig``) but how it is spread out, and
-    the digest of its model file, so a changed model is not mixed with the old one's."""
+    """What a run measures: its settings (an ``EvalConfig``) but how it is spread out and
+    the model's path, and the digest of the model file when a method drives with it, so a
+    changed model is not mixed with the old one's."""
     settings = {k: v for k, v in asdict(cfg).items() if k not in _HOW}
+    uses_model = any(m != "planner_with_ci" for m in cfg.methods)
+    settings["model_sha256"] = file_digest(cfg.model) if uses_model else ""
     # Through JSON, as the journal's header is read back: tuples as lists.
-    out: dict[str, Any] = json.loads(
-        json.dumps({**settings, "model_sha256": file_digest(cfg.model)})
-    )
+    out: dict[str, Any] = json.loads(json.dumps(settings))
     return out
 
 
+def unfinished(folder: Path) -> bool:
+    """Whether ``folder`` holds the journal of a run that did not finish (no report written
+    after it)."""
+    path, report = folder / NAME, folder / "summary.json"
+    return path.is_file() and (
+        not report.is_file() or report.stat().st_mtime < path.stat().st_mtime
+    )
+
+
 def header(folder: Path) -> dict[str, Any]:
-    """The run ``folder``'s journal is of (:func:`identity`): what ``--resume`` runs again;
-    a :class:`ConfigError` when there is no journal there."""
+    """The first line of ``folder``'s journal: ``run`` (:func:`identity`, what ``--resume``
+    runs again) and ``model`` (the model's path then); a :class:`ConfigError` when there is
+    no journal there."""
     path = folder / NAME
     if not path.is_file():
         raise ConfigError(
@@ -70,16 +82,15 @@ def header(folder: Path) -> dict[str, Any]:
         head = None
     if not isinstance(head, dict) or head.get("format") != _FORMAT:
         raise ConfigError(f"--resume {folder}: {path} is not a benchmark journal")
-    run = head.get("run")
-    if not isinstance(run, dict):
+    if not isinstance(head.get("run"), dict):
         raise ConfigError(f"--resume {folder}: {path} names no run")
-    return run
+    return head
 
 
 def read(folder: Path, run: dict[str, Any]) -> list[dict[str, Any]]:
     """The finished episodes in ``folder``'s journal, which must be of the run ``run``
     (:func:`identity`); a :class:`ConfigError` that says what differs otherwise."""
-    old = header(folder)
+    old = header(folder)["run"]
     path = folder / NAME
     lines = path.read_text(encoding="utf-8").split("\n")
     if old != run:
@@ -105,14 +116,18 @@ def read(folder: Path, run: dict[str, Any]) -> list[dict[str, Any]]:
 
 class Journal:
     """Appends finished episodes to ``folder/episodes.jsonl``: a new journal for the run
-    ``run`` (:func:`identity`), or, with ``resume``, the old one continued."""
+    ``run`` (:func:`identity`) with the ``model`` path it used, or, with ``resume``, the old
+    one continued. Each line is flushed to the OS as written: a killed process loses none;
+    a machine that loses power may lose the last few."""
 
-    def __init__(self, folder: Path, run: dict[str, Any], resume: bool = False) -> None:
+    def __init__(
+        self, folder: Path, run: dict[str, Any], resume: bool = False, model: str = ""
+    ) -> None:
         folder.mkdir(parents=True, exist_ok=True)
         self.path = folder / NAME
         self._fh: IO[str] = self.path.open("a" if resume else "w", encoding="utf-8")
         if not resume:
-            self._write({"format": _FORMAT, "run": run})
+            self._write({"format": _FORMAT, "run": run, "model": model})
         elif self.path.stat().st_size and not self.path.read_bytes().endswith(b"\n"):
             self._fh.write("\n")  # after a line cut short: start a fresh one
 

@@ -27,6 +27,11 @@ MAX_RETRIES = 3
 """Times Ray reruns a task whose worker process or node died."""
 
 
+class RemoteError(RuntimeError):
+    """A Ray task failed for good (its worker or node lost more often than the retries, or
+    an object lost); what finished before is kept."""
+
+
 def import_ray() -> Any:
     """The ``ray`` module, or an ImportError that says what to install."""
     try:
@@ -60,9 +65,13 @@ def connect(address: str, workers: int) -> tuple[Any, bool]:
         else:
             ray.init(address=address, log_to_driver=False)
     except (ConnectionError, RuntimeError, ValueError) as exc:
+        why = " ".join(str(exc).split())
+        if address == "local":
+            raise ConnectionError(f"--ray local: Ray did not start here ({why})") from None
         raise ConnectionError(
-            f"--ray {address}: cannot reach a Ray cluster there ({' '.join(str(exc).split())}); "
-            "start one (ray start --head), check the address, or use --ray local"
+            f"--ray {address}: cannot join a Ray cluster there ({why}); start one (ray start "
+            "--head), check the address and that its Ray version is this one's, or use --ray "
+            "local"
         ) from None
     return ray, True
 
@@ -86,10 +95,13 @@ def _reachable(address: str, timeout: float = 5.0) -> None:
 
 
 def model_blob(model: str) -> dict[str, Any]:
-    """The model zip and the run config beside it (``config.yaml``, which gives the env
-    the policy needs), as bytes for the object store, with the zip's digest."""
+    """The model zip and its run config (``config.yaml`` beside it, or one folder up for a
+    checkpoint: the env the policy needs), as bytes for the object store, with the zip's
+    digest. On the worker the config lands beside the model."""
     path = Path(model)
-    config = path.parent / "config.yaml"
+    # Where run_env_config looks: beside the model, or one folder up (a checkpoint's).
+    found = [f / "config.yaml" for f in (path.parent, path.parent.parent)]
+    config = next((c for c in found if c.is_file()), path.parent / "config.yaml")
     return {
         "name": path.name,
         "sha256": file_digest(path),
@@ -158,7 +170,11 @@ def run_on_ray(
         pending = [task.remote(batch, blob, fail_once) for batch in batches(todo)]
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
-            for result in ray.get(done[0]):
+            try:
+                finished = ray.get(done[0])
+            except ray.exceptions.RayError as exc:
+                raise RemoteError(" ".join(str(exc).split())[:500]) from None
+            for result in finished:
                 on_result(result)
     finally:
         for ref in pending:  # a stop: what is still running is not wanted any more

@@ -240,6 +240,12 @@ def run_benchmark(
         )
     if resume and out is None:
         raise ConfigError("resume needs the run's out folder")
+    if out is not None and not resume and journal.unfinished(out):
+        raise ConfigError(
+            f"{out} holds a run that did not finish ({journal.NAME}); go on with it "
+            f"(evaluate.py --resume {out}), or give another --out, or delete "
+            f"{out / journal.NAME} to start over"
+        )
     todo = jobs(cfg)
     results: list[dict[str, Any]] = []
     if resume and out is not None:
@@ -247,7 +253,9 @@ def run_benchmark(
         results = [r for r in journal.read(out, journal.identity(cfg)) if journal.key(r) in wanted]
         done = {journal.key(r) for r in results}
         todo = [j for j in todo if journal.key(j) not in done]
-    book = journal.Journal(out, journal.identity(cfg), resume) if out is not None else None
+    book = None
+    if out is not None:
+        book = journal.Journal(out, journal.identity(cfg), resume, model=cfg.model)
     bar = _progress(len(todo), progress)
 
     def finished(result: dict[str, Any]) -> None:

@@ -28,7 +28,7 @@ from typing import Any
 import yaml
 
 from lim2n.config import ConfigError, from_dict, to_dict
-from lim2n.policies.sac import TrainConfig, train
+from lim2n.policies.sac import TrainConfig, read_meta, train
 
 SUMMARY = "seeds.json"
 
@@ -45,7 +45,7 @@ def seed_configs(cfg: TrainConfig, seeds: list[int], name: str) -> list[TrainCon
     if taken:
         raise ConfigError(
             f"--seeds: {parent} already has {', '.join(taken)}; pick another --run-name, "
-            "or leave those seeds out"
+            "or leave those seeds out (seeds.json then sums up every seed there)"
         )
     if cfg.init_from:
         raise ConfigError("--seeds: init_from is not supported with --seeds yet; train each seed")
@@ -57,37 +57,68 @@ def train_seeds(
 ) -> dict[str, Any]:
     """Train ``cfg`` once per seed (locally one after another, or as Ray tasks on ``ray``:
     ``local``, ``auto``, ``HOST:PORT``, ``ray://HOST:PORT``); returns the summary written to
-    ``out_dir/name/seeds.json`` (:func:`summarise`)."""
+    ``out_dir/name/seeds.json`` (:func:`summarise`), every seed folder there included.
+
+    Locally, a run stopped by Ctrl-C (saved, as ``train`` saves it) ends the loop: the seeds
+    after it do not start, and the summary says ``stopped``. On Ray a seed that fails is
+    named in the summary (``failed``); the others go on."""
     configs = seed_configs(cfg, seeds, name)
     parent = Path(cfg.out_dir) / name
+    if ray and ray != "local" and _map_file(cfg):
+        raise ConfigError(
+            "--seeds --ray: env.world.map is a file on this machine, which a cluster's "
+            "workers cannot read; use --ray local, a built-in map, or train without --ray"
+        )
     parent.mkdir(parents=True, exist_ok=True)
+    failed: dict[str, str] = {}
     if ray:
-        _train_on_ray(configs, ray, parent)
+        failed = _train_on_ray(configs, ray, parent)
     else:
         for c in configs:
-            train(c, progress_bar=progress_bar)
-    summary = summarise(parent, seeds)
+            run = train(c, progress_bar=progress_bar)
+            if read_meta(run).get("stopped_by"):
+                break
+    summary = summarise(parent)
+    for k, why in failed.items():
+        summary["seeds"][k] = {"evaluations": 0, "failed": why}
     (parent / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n")
     return summary
 
 
-def summarise(parent: Path, seeds: list[int]) -> dict[str, Any]:
-    """Each seed's held-out success (its ``eval.csv``: the last and the best evaluation,
-    with their steps) and, over the seeds that have one, their mean and sd."""
+def _map_file(cfg: TrainConfig) -> bool:
+    """Whether the run's map is a file of this machine's (not a built-in name)."""
+    ref = cfg.env.world.map
+    return isinstance(ref, str) and ("/" in ref or ref.endswith((".yaml", ".yml")))
+
+
+def summarise(parent: Path) -> dict[str, Any]:
+    """Each seed folder's (``seed-<k>``) held-out success (its ``eval.csv``: the last and the
+    best evaluation, with their steps; ``stopped`` when its run was stopped before its end)
+    and, over the seeds that have an evaluation, their mean and sd."""
     runs: dict[str, Any] = {}
-    for k in seeds:
-        path = parent / f"seed-{k}" / "eval.csv"
-        rows = list(csv.DictReader(path.open())) if path.is_file() else []
+    folders = sorted(parent.glob("seed-*"), key=lambda f: (len(f.name), f.name))
+    for folder in folders:
+        k = folder.name.removeprefix("seed-")
+        stopped = (
+            bool(read_meta(folder).get("stopped_by")) if (folder / "meta.json").is_file() else False
+        )
+        path = folder / "eval.csv"
+        try:
+            with path.open(newline="") as fh:
+                rows = [r for r in csv.DictReader(fh) if _complete(r)]
+        except OSError:
+            rows = []
         if not rows:
-            runs[str(k)] = {"evaluations": 0}
+            runs[k] = {"evaluations": 0, "stopped": stopped}
             continue
         best = max(rows, key=lambda r: (float(r["success_rate"]), -float(r["collision"])))
-        runs[str(k)] = {
+        runs[k] = {
             "evaluations": len(rows),
             "last_success": float(rows[-1]["success_rate"]),
             "last_steps": int(rows[-1]["timesteps"]),
             "best_success": float(best["success_rate"]),
             "best_steps": int(best["timesteps"]),
+            "stopped": stopped,
         }
     out: dict[str, Any] = {"seeds": runs}
     for what in ("last_success", "best_success"):
@@ -101,6 +132,15 @@ def summarise(parent: Path, seeds: list[int]) -> dict[str, Any]:
     return out
 
 
+def _complete(row: dict[str, Any]) -> bool:
+    """Whether an ``eval.csv`` row has its numbers (not a line cut short)."""
+    try:
+        float(row["success_rate"]), float(row["collision"]), int(row["timesteps"])
+    except (KeyError, TypeError, ValueError):
+        return False
+    return True
+
+
 def _pack(folder: Path) -> bytes:
     """``folder`` as a gzipped tar, without replay buffers."""
     buf = io.BytesIO()
@@ -112,7 +152,11 @@ def _pack(folder: Path) -> bytes:
 def _unpack(data: bytes, folder: Path) -> None:
     folder.mkdir(parents=True)
     with tarfile.open(fileobj=io.BytesIO(data), mode="r:gz") as tar:
-        tar.extractall(folder, filter="data")
+        for member in tar.getmembers():  # what _pack wrote: plain files and folders inside
+            inside = not Path(member.name).is_absolute() and ".." not in Path(member.name).parts
+            if not inside or not (member.isfile() or member.isdir()):
+                raise ValueError(f"a seed's packed run holds {member.name!r}; refused")
+        tar.extractall(folder)  # every member checked above
 
 
 def train_task(config: dict[str, Any]) -> bytes:
@@ -124,30 +168,45 @@ def train_task(config: dict[str, Any]) -> bytes:
         return _pack(run)
 
 
-def _train_on_ray(configs: list[TrainConfig], address: str, parent: Path) -> None:
+def _train_on_ray(configs: list[TrainConfig], address: str, parent: Path) -> dict[str, str]:
     """Each of ``configs`` as a Ray task on ``address``; their run folders into ``parent``
-    as each returns."""
+    as each returns. Returns the seeds that failed, with why (the others go on)."""
     from lim2n.bench.ray_runner import connect
 
     ray, started = connect(address, workers=os.cpu_count() or 1)
     pending: dict[Any, TrainConfig] = {}
+    failed: dict[str, str] = {}
     try:
-        gpus = 1 if ray.cluster_resources().get("GPU", 0) >= 1 else 0
+        largest = max((n["Resources"].get("CPU", 0) for n in ray.nodes() if n["Alive"]), default=0)
+        # A GPU each where the cluster has one for every seed; else they all train on CPUs
+        # (SAC's small networks gain little from a GPU; a shared one would queue them).
+        gpus = 1 if ray.cluster_resources().get("GPU", 0) >= len(configs) else 0
         for c in configs:
             cpus = c.n_envs if c.vec_env == "subproc" else c.torch_threads
+            if cpus > largest:
+                raise ConfigError(
+                    f"--seeds --ray: a run asks for {cpus} CPUs (n_envs with vec_env: subproc, "
+                    f"else torch_threads) and the largest node has {largest:g}; lower it"
+                )
             task = ray.remote(num_cpus=cpus, num_gpus=gpus, max_retries=1)(train_task)
             pending[task.remote(to_dict(c))] = c
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)
             c = pending.pop(done[0])
             folder = parent / c.run_name
-            _unpack(ray.get(done[0]), folder)
+            try:
+                packed = ray.get(done[0])
+            except ray.exceptions.RayError as exc:
+                failed[str(c.seed)] = " ".join(str(exc).split())[:300]
+                continue
+            _unpack(packed, folder)
             # Its config names where it trained (a worker's temporary folder): name this one.
             saved = yaml.safe_load((folder / "config.yaml").read_text())
             saved.update(out_dir=str(parent), run_name=c.run_name)
             (folder / "config.yaml").write_text(yaml.safe_dump(saved, sort_keys=False))
     finally:
-        for ref in pending:
+        for ref in pending:  # a stop (Ctrl-C): the seeds still training are given up
             ray.cancel(ref, force=True)
         if started:
             ray.shutdown()
+    return failed
