@@ -179,7 +179,7 @@ def _main(argv: Sequence[str] | None) -> int:
         if args.report_only:
             results = _episodes(out / "episodes.json")
         else:
-            from lim2n.bench.ray_runner import RemoteError
+            from lim2n.cluster import RemoteError
 
             try:
                 results = run_benchmark(

@@ -18,6 +18,7 @@ ROOT = Path(__file__).resolve().parents[1] / "lim2n"
 LAYERS = {
     "lim2n": 1,
     "lim2n.config": 1,
+    "lim2n.cluster": 1,
     "lim2n.errors": 0,
     "lim2n.envs": 2,
     "lim2n.metrics": 3,

@@ -163,6 +163,7 @@ def test_a_cluster_gives_the_local_summary_and_resumes(
 def test_a_dead_workers_task_is_retried(cluster: str, tmp_path: Path) -> None:
     from lim2n.bench import EvalConfig, jobs
     from lim2n.bench.ray_runner import run_on_ray
+    from lim2n.bench.runner import _run
 
     cfg = EvalConfig.load(
         ROOT / "configs" / "eval" / "quick.yaml",
@@ -172,7 +173,7 @@ def test_a_dead_workers_task_is_retried(cluster: str, tmp_path: Path) -> None:
     todo = jobs(cfg)
     marker = tmp_path / "died"
     results: list[dict[str, Any]] = []
-    run_on_ray(todo, cluster, 2, None, results.append, fail_once=str(marker))
+    run_on_ray(todo, cluster, 2, None, results.append, episode=_run, fail_once=str(marker))
     assert marker.is_file()  # a worker died in its first task...
     assert sorted(r["map"] for r in results) == sorted(j["map"] for j in todo)  # ...none lost
 

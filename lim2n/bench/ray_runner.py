@@ -11,87 +11,19 @@ from its job, whoever runs it.
 
 from __future__ import annotations
 
-import importlib
 import os
-import socket
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 from lim2n.bench.journal import file_digest
+from lim2n.cluster import RemoteError, connect
 
 BATCH = 4
 """Episodes per Ray task: few enough to spread a small sweep, enough to amortise a task."""
 MAX_RETRIES = 3
 """Times Ray reruns a task whose worker process or node died."""
-
-
-class RemoteError(RuntimeError):
-    """A Ray task failed for good (its worker or node lost more often than the retries, or
-    an object lost); what finished before is kept."""
-
-
-def import_ray() -> Any:
-    """The ``ray`` module, or an ImportError that says what to install."""
-    try:
-        return importlib.import_module("ray")
-    except ImportError as exc:
-        raise ImportError("--ray needs Ray: pip install 'lim2n[ray]'") from exc
-
-
-def connect(address: str, workers: int) -> tuple[Any, bool]:
-    """Ray, started for this run, and whether this call started it: ``local`` starts a Ray
-    runtime on this machine with ``workers`` CPUs; ``auto``, ``HOST:PORT`` or
-    ``ray://HOST:PORT`` (Ray Client) joins a running cluster. Already connected (a caller's
-    ``ray.init``): Ray as it is."""
-    ray = import_ray()
-    if ray.is_initialized():
-        return ray, False
-    if address not in ("local", "auto"):
-        _reachable(address)
-    try:
-        if address == "local":
-            ray.init(
-                address="local",
-                num_cpus=workers,
-                include_dashboard=False,
-                log_to_driver=False,
-                # Ray starts its workers at niceness 15: beside any other busy process on
-                # this machine they would get next to no CPU (an import took 20 times as
-                # long here). A local run is the job at hand, as the process pool is.
-                _system_config={"worker_niceness": 0},
-            )
-        else:
-            ray.init(address=address, log_to_driver=False)
-    except (ConnectionError, RuntimeError, ValueError) as exc:
-        why = " ".join(str(exc).split())
-        if address == "local":
-            raise ConnectionError(f"--ray local: Ray did not start here ({why})") from None
-        raise ConnectionError(
-            f"--ray {address}: cannot join a Ray cluster there ({why}); start one (ray start "
-            "--head), check the address and that its Ray version is this one's, or use --ray "
-            "local"
-        ) from None
-    return ray, True
-
-
-def _reachable(address: str, timeout: float = 5.0) -> None:
-    """A ConnectionError at once when nothing listens at ``address`` (``HOST:PORT`` or
-    ``ray://HOST:PORT``): Ray itself would wait minutes for a cluster that is not there."""
-    host, sep, port = address.removeprefix("ray://").rpartition(":")
-    if not sep or not host or not port.isdigit():
-        raise ConnectionError(
-            f"--ray {address}: not an address; give local, auto, HOST:PORT (a cluster's GCS, "
-            "as ray start --head prints it) or ray://HOST:PORT (Ray Client)"
-        )
-    try:
-        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
-    except OSError as exc:
-        raise ConnectionError(
-            f"--ray {address}: nothing answers there ({exc.strerror or exc}); start the "
-            "cluster (ray start --head), check the address, or use --ray local"
-        ) from None
 
 
 def model_blob(model: str) -> dict[str, Any]:
@@ -130,18 +62,20 @@ def _write_once(path: Path, data: bytes) -> None:
 
 
 def run_batch(
-    jobs: list[dict[str, Any]], blob: dict[str, Any] | None, fail_once: str = ""
+    jobs: list[dict[str, Any]],
+    blob: dict[str, Any] | None,
+    episode: Callable[[dict[str, Any]], dict[str, Any]],
+    fail_once: str = "",
 ) -> list[dict[str, Any]]:
-    """A Ray task's work: the episodes of ``jobs``, with the model of ``blob`` (None: no
-    method here needs one). ``fail_once`` (tests only) is a marker path: the first worker
-    to find it missing creates it and dies, as a lost worker would, so Ray's retry runs."""
+    """A Ray task's work: ``episode`` of each of ``jobs`` (the runner's one-episode
+    function), with the model of ``blob`` (None: no method here needs one). ``fail_once``
+    (tests only) is a marker path: the first worker to find it missing creates it and dies,
+    as a lost worker would, so Ray's retry runs."""
     if fail_once and not os.path.exists(fail_once):
         Path(fail_once).touch()
         os._exit(1)
-    from lim2n.bench.runner import _run
-
     model = _materialise(blob) if blob is not None else None
-    return [_run({**job, "model": model} if model else job) for job in jobs]
+    return [episode({**job, "model": model} if model else job) for job in jobs]
 
 
 def batches(todo: list[dict[str, Any]], size: int = BATCH) -> Iterator[list[dict[str, Any]]]:
@@ -157,9 +91,11 @@ def run_on_ray(
     workers: int,
     model: str | None,
     on_result: Callable[[dict[str, Any]], None],
+    episode: Callable[[dict[str, Any]], dict[str, Any]],
     fail_once: str = "",
 ) -> None:
-    """Run the jobs ``todo`` as Ray tasks on ``address`` (:func:`connect`), calling
+    """Run ``episode`` (an importable function: Ray sends it by name) of each job of
+    ``todo`` as Ray tasks on ``address`` (:func:`lim2n.cluster.connect`), calling
     ``on_result`` with each finished episode as its task returns. ``model``: the SAC model
     file the jobs' methods need (None: none does)."""
     ray, started = connect(address, workers)
@@ -167,7 +103,7 @@ def run_on_ray(
     try:
         blob = ray.put(model_blob(model)) if model else None
         task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(run_batch)
-        pending = [task.remote(batch, blob, fail_once) for batch in batches(todo)]
+        pending = [task.remote(batch, blob, episode, fail_once) for batch in batches(todo)]
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             try:

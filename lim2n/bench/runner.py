@@ -253,6 +253,10 @@ def run_benchmark(
         results = [r for r in journal.read(out, journal.identity(cfg)) if journal.key(r) in wanted]
         done = {journal.key(r) for r in results}
         todo = [j for j in todo if journal.key(j) not in done]
+    if ray:  # a bad address is refused before the journal is begun
+        from lim2n.cluster import check_address
+
+        check_address(ray)
     book = None
     if out is not None:
         book = journal.Journal(out, journal.identity(cfg), resume, model=cfg.model)
@@ -270,7 +274,8 @@ def run_benchmark(
         elif ray:
             from lim2n.bench.ray_runner import run_on_ray
 
-            run_on_ray(todo, ray, cfg.workers, cfg.model if needs_model else None, finished)
+            model = cfg.model if needs_model else None
+            run_on_ray(todo, ray, cfg.workers, model, finished, episode=_run)
         elif cfg.workers == 1:
             for job in todo:
                 finished(_run(job))

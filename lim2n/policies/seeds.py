@@ -171,7 +171,7 @@ def train_task(config: dict[str, Any]) -> bytes:
 def _train_on_ray(configs: list[TrainConfig], address: str, parent: Path) -> dict[str, str]:
     """Each of ``configs`` as a Ray task on ``address``; their run folders into ``parent``
     as each returns. Returns the seeds that failed, with why (the others go on)."""
-    from lim2n.bench.ray_runner import connect
+    from lim2n.cluster import connect
 
     ray, started = connect(address, workers=os.cpu_count() or 1)
     pending: dict[Any, TrainConfig] = {}

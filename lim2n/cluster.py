@@ -1,0 +1,81 @@
+"""Ray, imported on first use: joining a local runtime or a cluster, for the benchmark's
+episodes (:mod:`lim2n.bench.ray_runner`) and training seeds (:mod:`lim2n.policies.seeds`).
+
+Ray comes with the ``ray`` extra (``pip install 'lim2n[ray]'``); nothing here imports it at
+module load.
+"""
+
+from __future__ import annotations
+
+import importlib
+import socket
+from typing import Any
+
+
+class RemoteError(RuntimeError):
+    """A Ray task failed for good (its worker or node lost more often than the retries, or
+    an object lost); what finished before is kept."""
+
+
+def import_ray() -> Any:
+    """The ``ray`` module, or an ImportError that says what to install."""
+    try:
+        return importlib.import_module("ray")
+    except ImportError as exc:
+        raise ImportError("--ray needs Ray: pip install 'lim2n[ray]'") from exc
+
+
+def connect(address: str, workers: int) -> tuple[Any, bool]:
+    """Ray, started for this run, and whether this call started it: ``local`` starts a Ray
+    runtime on this machine with ``workers`` CPUs; ``auto``, ``HOST:PORT`` or
+    ``ray://HOST:PORT`` (Ray Client) joins a running cluster. Already connected (a caller's
+    ``ray.init``): Ray as it is."""
+    ray = import_ray()
+    if ray.is_initialized():
+        return ray, False
+    check_address(address)
+    try:
+        if address == "local":
+            ray.init(
+                address="local",
+                num_cpus=workers,
+                include_dashboard=False,
+                log_to_driver=False,
+                # Ray starts its workers at niceness 15: beside any other busy process on
+                # this machine they would get next to no CPU (an import took 20 times as
+                # long here). A local run is the job at hand, as the process pool is.
+                _system_config={"worker_niceness": 0},
+            )
+        else:
+            ray.init(address=address, log_to_driver=False)
+    except (ConnectionError, RuntimeError, ValueError) as exc:
+        why = " ".join(str(exc).split())
+        if address == "local":
+            raise ConnectionError(f"--ray local: Ray did not start here ({why})") from None
+        raise ConnectionError(
+            f"--ray {address}: cannot join a Ray cluster there ({why}); start one (ray start "
+            "--head), check the address and that its Ray version is this one's, or use --ray "
+            "local"
+        ) from None
+    return ray, True
+
+
+def check_address(address: str, timeout: float = 5.0) -> None:
+    """A ConnectionError at once when nothing listens at ``address`` (``HOST:PORT`` or
+    ``ray://HOST:PORT``): Ray itself would wait minutes for a cluster that is not there.
+    ``local`` and ``auto`` pass (Ray finds those itself)."""
+    if address in ("local", "auto"):
+        return
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise ConnectionError(
+            f"--ray {address}: not an address; give local, auto, HOST:PORT (a cluster's GCS, "
+            "as ray start --head prints it) or ray://HOST:PORT (Ray Client)"
+        )
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
+    except OSError as exc:
+        raise ConnectionError(
+            f"--ray {address}: nothing answers there ({exc.strerror or exc}); start the "
+            "cluster (ray start --head), check the address, or use --ray local"
+        ) from None
