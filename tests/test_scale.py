@@ -119,6 +119,10 @@ def test_ray_local_gives_the_local_summary(local_run: Path, tmp_path: Path) -> N
     assert (tmp_path / "summary.json").read_text() == (local_run / "summary.json").read_text()
 
 
+CLIENT: list[str] = []
+"""The cluster's Ray Client address (``ray://``), once the cluster fixture started it."""
+
+
 def _ray_running() -> bool:
     """Whether this machine already runs a Ray cluster (``ray stop`` would end it too)."""
     return Path(os.environ.get("TMPDIR", "/tmp"), "ray", "ray_current_cluster").is_file()
@@ -133,14 +137,17 @@ def cluster() -> Any:
         pytest.skip(f"no ray command beside {sys.executable}")
     if _ray_running():
         pytest.skip("a Ray cluster already runs on this machine; its ray stop would end it")
-    with socket.socket() as s:
+    with socket.socket() as s, socket.socket() as c:
         s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+        c.bind(("127.0.0.1", 0))
+        port, client = s.getsockname()[1], c.getsockname()[1]
     start = [
         str(ray_cli), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
-        "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats",
+        f"--ray-client-server-port={client}", "--num-cpus=2", "--include-dashboard=false",
+        "--disable-usage-stats",
     ]  # fmt: skip
     subprocess.run(start, check=True, capture_output=True, timeout=180)
+    CLIENT[:] = [f"ray://127.0.0.1:{client}"]
     try:
         yield f"127.0.0.1:{port}"
     finally:
@@ -156,6 +163,12 @@ def test_a_cluster_gives_the_local_summary_and_resumes(
     lines = journal_lines(tmp_path)
     (tmp_path / "episodes.jsonl").write_text("\n".join(lines[:4]) + "\n")
     code, err = evaluate(["--resume", str(tmp_path), "--no-progress", "--ray", cluster])
+    assert code == 0, err
+    assert (tmp_path / "summary.json").read_text() == (local_run / "summary.json").read_text()
+
+
+def test_ray_client_gives_the_local_summary(cluster: str, local_run: Path, tmp_path: Path) -> None:
+    code, err = evaluate([*SWEEP, "--out", str(tmp_path), "--ray", CLIENT[0]])
     assert code == 0, err
     assert (tmp_path / "summary.json").read_text() == (local_run / "summary.json").read_text()
 
