@@ -48,8 +48,7 @@ def identity(cfg: Any) -> dict[str, Any]:
     the model's path, and the digest of the model file when a method drives with it, so a
     changed model is not mixed with the old one's."""
     settings = {k: v for k, v in asdict(cfg).items() if k not in _HOW}
-    uses_model = any(m != "planner_with_ci" for m in cfg.methods)
-    settings["model_sha256"] = file_digest(cfg.model) if uses_model else ""
+    settings["model_sha256"] = file_digest(cfg.model) if cfg.needs_model else ""
     # Through JSON, as the journal's header is read back: tuples as lists.
     out: dict[str, Any] = json.loads(json.dumps(settings))
     return out

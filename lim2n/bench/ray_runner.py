@@ -19,6 +19,7 @@ from typing import Any
 
 from lim2n.bench.journal import file_digest
 from lim2n.cluster import RemoteError, connect
+from lim2n.policies.sac import run_config_path
 
 BATCH = 4
 """Episodes per Ray task: few enough to spread a small sweep, enough to amortise a task."""
@@ -31,14 +32,12 @@ def model_blob(model: str) -> dict[str, Any]:
     checkpoint: the env the policy needs), as bytes for the object store, with the zip's
     digest. On the worker the config lands beside the model."""
     path = Path(model)
-    # Where run_env_config looks: beside the model, or one folder up (a checkpoint's).
-    found = [f / "config.yaml" for f in (path.parent, path.parent.parent)]
-    config = next((c for c in found if c.is_file()), path.parent / "config.yaml")
+    config = run_config_path(path)
     return {
         "name": path.name,
         "sha256": file_digest(path),
         "zip": path.read_bytes(),
-        "config": config.read_bytes() if config.is_file() else None,
+        "config": None if config is None else config.read_bytes(),
     }
 
 

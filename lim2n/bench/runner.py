@@ -97,6 +97,11 @@ class EvalConfig:
                 "policy's own run"
             )
 
+    @property
+    def needs_model(self) -> bool:
+        """Whether a method of the run drives with the SAC model (all but the planner)."""
+        return any(m != "planner_with_ci" for m in self.methods)
+
     @classmethod
     def load(cls, path: str | Path | None, overrides: dict[str, Any] | None = None) -> EvalConfig:
         """A config from YAML (or the defaults), with top-level ``overrides`` applied."""
@@ -233,8 +238,7 @@ def run_benchmark(
     ``out``, each finished episode goes into ``out``'s journal as it arrives
     (:mod:`lim2n.bench.journal`); with ``resume`` too, the episodes already there are kept
     and only the missing ones run."""
-    needs_model = any(m != "planner_with_ci" for m in cfg.methods)
-    if needs_model and not Path(cfg.model).is_file():
+    if cfg.needs_model and not Path(cfg.model).is_file():
         raise ConfigError(
             f"model {cfg.model}: no such file; train one (python train.py) or pass --model"
         )
@@ -248,18 +252,17 @@ def run_benchmark(
         )
     todo = jobs(cfg)
     results: list[dict[str, Any]] = []
+    run = journal.identity(cfg) if out is not None else {}
     if resume and out is not None:
         wanted = {journal.key(j) for j in todo}
-        results = [r for r in journal.read(out, journal.identity(cfg)) if journal.key(r) in wanted]
+        results = [r for r in journal.read(out, run) if journal.key(r) in wanted]
         done = {journal.key(r) for r in results}
         todo = [j for j in todo if journal.key(j) not in done]
     if ray:  # a bad address is refused before the journal is begun
         from lim2n.cluster import check_address
 
         check_address(ray)
-    book = None
-    if out is not None:
-        book = journal.Journal(out, journal.identity(cfg), resume, model=cfg.model)
+    book = journal.Journal(out, run, resume, model=cfg.model) if out is not None else None
     bar = _progress(len(todo), progress)
 
     def finished(result: dict[str, Any]) -> None:
@@ -269,14 +272,12 @@ def run_benchmark(
         bar(1)
 
     try:
-        if not todo:
-            pass
-        elif ray:
+        if ray and todo:
             from lim2n.bench.ray_runner import run_on_ray
 
-            model = cfg.model if needs_model else None
+            model = cfg.model if cfg.needs_model else None
             run_on_ray(todo, ray, cfg.workers, model, finished, episode=_run)
-        elif cfg.workers == 1:
+        elif cfg.workers == 1 or not todo:  # nothing left to run: no pool to start
             for job in todo:
                 finished(_run(job))
         else:

@@ -36,13 +36,20 @@ class StopOnRequest(BaseCallback):
         return not self.requested()
 
 
+def changed_action(info: dict[str, Any]) -> list[float] | None:
+    """What the base executed at a step the people monitor changed (``info["shield"]``,
+    ``info["executed_action"]``); None at a step it let through."""
+    executed = info.get("executed_action") if info.get("shield") else None
+    return executed or None
+
+
 def executed_actions(actions: np.ndarray, infos: Any) -> np.ndarray:
     """``actions`` (a row per env, in the action space's units) with each row whose step the
-    people monitor changed (``info["shield"]``) replaced by what the base executed
-    (``info["executed_action"]``); the rest as they are. A new array when any row changes."""
+    people monitor changed replaced by what the base executed (:func:`changed_action`); the
+    rest as they are. A new array when any row changes."""
     out = actions
     for i, info in enumerate(infos):
-        executed = info.get("executed_action") if info.get("shield") else None
+        executed = changed_action(info)
         if executed:
             if out is actions:
                 out = np.array(actions, copy=True)
@@ -69,7 +76,7 @@ class StoreExecutedActions(BaseCallback):
                 "not; use a 2.x release that does, or set sac.store_action: policy"
             )
         for i, info in enumerate(self.locals.get("infos", ())):
-            executed = info.get("executed_action") if info.get("shield") else None
+            executed = changed_action(info)
             if executed:
                 scaled = self.model.policy.scale_action(np.asarray(executed, dtype=np.float64))
                 buffer[i] = np.asarray(scaled, dtype=buffer.dtype).reshape(buffer[i].shape)

@@ -294,14 +294,21 @@ def _git_commit() -> str:
         return "unknown"
 
 
-def run_env_config(model: str | Path) -> EnvConfig | None:
-    """The env config a model was trained with, from its run folder's ``config.yaml`` (beside
-    the model, or one folder up for a checkpoint); None outside a run folder."""
+def run_config_path(model: str | Path) -> Path | None:
+    """The ``config.yaml`` of the run folder a model lies in (beside the model, or one folder
+    up for a checkpoint); None outside a run folder."""
     path = Path(model)
     for folder in (path.parent, path.parent.parent):
         if (folder / "config.yaml").is_file():
-            return TrainConfig.load(folder / "config.yaml").env
+            return folder / "config.yaml"
     return None
+
+
+def run_env_config(model: str | Path) -> EnvConfig | None:
+    """The env config a model was trained with (:func:`run_config_path`); None outside a
+    run folder."""
+    path = run_config_path(model)
+    return None if path is None else TrainConfig.load(path).env
 
 
 def _worker_env(**kwargs: Any) -> Any:
