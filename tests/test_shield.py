@@ -242,3 +242,106 @@ def test_people_contacts_splits_by_who_closed_the_gap(tmp_path, capsys):
     assert "| crowd | lim2n | 4 | 3 (75%) | 50% | 50% | 50% |" in capsys.readouterr().out
     (tmp_path / "episodes.json").write_text("{")
     assert module.main([str(tmp_path)]) == 2
+
+
+BACK = ShieldConfig(enabled=True, reverse=0.3)
+
+
+def test_backing_up_is_checked_against_the_robot_and_the_scan():
+    from lim2n.envs.config import EnvConfig
+
+    with pytest.raises(ConfigError, match=r"shield\.reverse"):
+        ShieldConfig(reverse=-0.1)
+    with pytest.raises(ConfigError, match=r"at most robot\.v_max"):
+        EnvConfig.load({"shield": {"reverse": 0.8}})
+    with pytest.raises(ConfigError, match="sees behind"):
+        EnvConfig.load({"shield": {"reverse": 0.3}, "lidar": {"fov": 4.7, "num_beams": 270}})
+    assert EnvConfig.load({"shield": {"reverse": 0.3}}).shield.reverse == 0.3
+
+
+def test_candidates_back_up_only_when_asked():
+    rows, scales = candidates(BACK, ROBOT, (0.4, 0.0, 0.2))
+    forward = len(candidates(ON, ROBOT, (0.4, 0.0, 0.2))[0])
+    back = rows[forward:]
+    assert len(back) and np.all(back[:, 0] < 0) and np.all(scales[forward:] < 0)
+    assert back[:, 0].min() == pytest.approx(-0.3)  # never faster than shield.reverse
+
+
+def test_a_robot_that_may_back_up_backs_away_from_a_person_it_cannot_pass():
+    # A person walking fast at a robot that stands in a corridor (walls 0.45 m each side):
+    # no forward step keeps the margin; backing away keeps the largest gap.
+    walls = np.concatenate(
+        [np.stack([np.linspace(-3, 3, 121), np.full(121, y)], 1) for y in (-0.45, 0.45)]
+    )
+    ahead, coming = [[1.6, 0.0]], [[-0.8, 0.0]]
+    command, did = monitor((0.6, 0.0, 0.0), ahead, coming, velocity=(0.0, 0.0, 0.0), scan=walls)
+    assert did != "backed" and command[0] >= 0.0
+    command, did = monitor(
+        (0.6, 0.0, 0.0), ahead, coming, velocity=(0.0, 0.0, 0.0), scan=walls, cfg=BACK
+    )
+    assert did == "backed" and command[0] < 0.0
+    # A wall right behind: the step back is not taken.
+    behind = np.stack([np.full(21, -0.3), np.linspace(-0.45, 0.45, 21)], 1)
+    command, did = monitor(
+        (0.6, 0.0, 0.0),
+        ahead,
+        coming,
+        velocity=(0.0, 0.0, 0.0),
+        scan=np.concatenate([walls, behind]),
+        cfg=BACK,
+    )
+    assert did != "backed" and command[0] >= 0.0
+    # Where a forward step aside keeps the margin, the robot does not back up.
+    command, did = monitor((0.6, 0.0, 0.0), [[1.5, 0.0]], [[-1.0, 0.0]], cfg=BACK)
+    assert did == "turned" and command[0] > 0.0
+
+
+@pytest.mark.parametrize("kind", ["unicycle", "holonomic"])
+def test_drive_takes_a_twist_within_the_base_limits(kind):
+    robot = make_robot(RobotConfig(kind=kind))
+    robot.reset((0.0, 0.0, 0.0))
+    for _ in range(20):
+        robot.drive((-5.0, 0.0, 9.0), 0.1)  # beyond every limit
+    assert robot.v == pytest.approx(-ROBOT.v_max) and robot.w == pytest.approx(ROBOT.w_max)
+    with pytest.raises(ValueError, match="twist must be finite"):
+        robot.drive((np.nan, 0.0, 0.0), 0.1)
+    # step(action) is drive(twist(action)): the same state either way.
+    a, b = make_robot(RobotConfig(kind=kind)), make_robot(RobotConfig(kind=kind))
+    a.reset((0.0, 0.0, 0.0))
+    b.reset((0.0, 0.0, 0.0))
+    action = np.array([0.3, -0.4, 0.2][: a.action_space().shape[0]])
+    for _ in range(5):
+        a.step(action, 0.1)
+        b.drive(b.twist(action), 0.1)
+    assert a.pose == b.pose and (a.v, a.vy, a.w) == (b.v, b.vy, b.w)
+
+
+def test_the_env_backs_the_robot_away_when_the_monitor_may():
+    def run(reverse: float) -> tuple[list[dict], float]:
+        env = NavEnv(
+            {
+                "randomize_obstacles": False,
+                "pedestrians": {"count": 0, "see_robot": False},
+                "shield": {"enabled": True, "reverse": reverse, "turns": []},
+            }
+        )
+        walker = {"id": 1, "position": [4.4, 2.0], "goal": [1.0, 2.0], "speed": 0.8}
+        env.reset(
+            seed=0, options={"start": [2.6, 2.0, 0.0], "goal": [6.0, 2.0], "pedestrians": [walker]}
+        )
+        infos, v_min = [], 0.0
+        for _ in range(15):
+            _, _, terminated, truncated, info = env.step(np.array([-1.0, 0.0]))  # stand still
+            infos.append(info)
+            v_min = min(v_min, env.robot.v)
+            if terminated or truncated:
+                break
+        return infos, v_min
+
+    infos, v_min = run(0.0)
+    assert v_min == 0.0 and all(i["shield"] != "backed" for i in infos)
+    infos, v_min = run(0.3)
+    backed = [i for i in infos if i["shield"] == "backed"]
+    assert backed and v_min < 0.0
+    # The executed action shows a step back as the slowest action the policy has.
+    assert all(i["executed_action"][0] == -1.0 for i in backed)

@@ -117,3 +117,4 @@ shield:                    # the people monitor between policy and base (lim2n/e
   wall_margin: 0.05        # m a turn aside keeps to the scan
   scales: [1.0, 0.75, 0.5, 0.25, 0.0]   # slowed speeds tried, fractions of the command's
   turns: [0.0, 0.5, -0.5, 1.0, -1.0]    # turns aside tried, fractions of robot.w_max
+  reverse: 0.0             # m/s a step aside may back up at (0: never; needs a 360 deg scan)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -130,6 +131,17 @@ class EnvConfig:
                     f"{name}: expected a {section.__name__}, got {type(value).__name__}"
                 )
         validate(self)
+        back = self.shield.reverse
+        if back > self.robot.v_max:
+            raise ConfigError(
+                f"shield.reverse: at most robot.v_max ({self.robot.v_max:g} m/s), the base's "
+                f"top speed backwards too; got {back:g}"
+            )
+        if back > 0 and self.lidar.fov < 2 * math.pi - 1e-6:
+            raise ConfigError(
+                f"shield.reverse: backing the robot up needs a scan that sees behind it "
+                f"(lidar.fov 2*pi), got lidar.fov {self.lidar.fov:g}; set shield.reverse: 0"
+            )
 
     @classmethod
     def load(cls, source: EnvConfig | dict[str, Any] | str | Path | None) -> EnvConfig:

@@ -257,7 +257,8 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         self._next_crowd: Crowd | None = None
         """The crowd of a :meth:`reconfigure`, taken at the next reset."""
         self.shield = ""
-        """What the people monitor did to this step's command: "", "slowed" or "turned"."""
+        """What the people monitor did to this step's command: "", "slowed", "turned" or
+        "backed"."""
         self.contact = [0.0, 0.0]
         """At a step the robot touched a person: how fast the robot and the person each
         closed the gap between them along the line of centres (m/s; [0, 0] otherwise)."""
@@ -886,9 +887,13 @@ class NavEnv(gym.Env[Any, np.ndarray]):
 
     def step(self, action: Array) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         self.shield = ""
-        if self.config.shield.enabled:
-            action = self._shielded(action)
-        self.robot.step(action, self.config.dt)
+        command = self._shielded(action) if self.config.shield.enabled else None
+        if command is None:
+            self.robot.step(action, self.config.dt)
+        else:
+            # The monitor's twist as it is: a step back is outside the policy's actions.
+            self.robot.drive(command, self.config.dt)
+            action = self.robot.action_of(command)
         self.executed_action = [float(a) for a in np.asarray(action).reshape(-1)]
         self._update_world()
         passed_via = self._update_task()
@@ -959,16 +964,16 @@ class NavEnv(gym.Env[Any, np.ndarray]):
         return frame
 
     # -- helpers ---------------------------------------------------------------------
-    def _shielded(self, action: Array) -> Array:
-        """``action`` slowed or turned aside by the people monitor (:mod:`lim2n.envs.shield`),
-        if it must be."""
+    def _shielded(self, action: Array) -> tuple[float, float, float] | None:
+        """The twist the people monitor (:mod:`lim2n.envs.shield`) slowed, turned or backed
+        ``action`` to, None when it let the action through."""
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if not len(self.crowd) or not np.all(np.isfinite(a)):
-            return action  # the robot's own check words a bad action
+            return None  # the robot's own check words a bad action
         command, self.shield = shield_state(
             self.config.shield, self, self.robot.twist(a), self.config.dt
         )
-        return self.robot.action_of(command) if self.shield else action
+        return command if self.shield else None
 
     def _failed(self) -> bool:
         return self.touched_potential_obstacle or self.entered_safety_zone or self.missed_waypoint

@@ -115,8 +115,17 @@ class UnicycleRobot:
         """Apply a normalised action for ``dt`` seconds."""
         if not (math.isfinite(float(action[0])) and math.isfinite(float(action[1]))):
             raise ValueError(f"action must be finite, got {list(action)}")
+        self.drive(self.twist(action), dt)
+
+    def drive(self, twist: tuple[float, float, float], dt: float) -> None:
+        """Drive the body-frame ``twist`` (vx, vy, w) for ``dt`` seconds, within the base's
+        top speeds (backwards up to ``v_max``, whatever ``v_min`` lets the policy ask: the
+        people monitor may back the robot away) and its acceleration limits."""
+        if not all(math.isfinite(float(t)) for t in twist):
+            raise ValueError(f"twist must be finite, got {list(twist)}")
         cfg = self.config
-        v_cmd, w_cmd = self.command(action)
+        v_cmd = min(cfg.v_max, max(-cfg.v_max, float(twist[0])))
+        w_cmd = min(cfg.w_max, max(-cfg.w_max, float(twist[2])))
         dv = cfg.a_max * dt
         dw = cfg.alpha_max * dt
         self.v = min(self.v + dv, max(self.v - dv, v_cmd))
@@ -166,8 +175,15 @@ class HolonomicRobot(UnicycleRobot):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape[0] != 3 or not np.all(np.isfinite(a)):
             raise ValueError(f"action must be 3 finite numbers (vx, vy, w), got {list(a)}")
+        self.drive(self.twist(a), dt)
+
+    def drive(self, twist: tuple[float, float, float], dt: float) -> None:
+        if not all(math.isfinite(float(t)) for t in twist):
+            raise ValueError(f"twist must be finite, got {list(twist)}")
         cfg = self.config
-        vx_cmd, vy_cmd, w_cmd = self.twist(a)
+        vx_cmd = min(cfg.v_max, max(-cfg.v_max, float(twist[0])))
+        vy_cmd = min(cfg.vy_max, max(-cfg.vy_max, float(twist[1])))
+        w_cmd = min(cfg.w_max, max(-cfg.w_max, float(twist[2])))
         dvx, dvy = vx_cmd - self.v, vy_cmd - self.vy
         change = math.hypot(dvx, dvy)
         limit = cfg.a_max * dt

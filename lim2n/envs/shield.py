@@ -16,10 +16,17 @@ tracked person goes at constant velocity, and keeps:
 3. else the candidate with the largest smallest gap to people among those clear of the scan
    (so a person closing from behind does not freeze the robot in their way).
 
+With ``reverse`` above 0 the steps aside include backing away at up to ``reverse`` m/s on
+each of ``turns`` (a base that reverses, a scanner that sees behind): the policy itself
+still drives as ``robot.v_min`` says, so only the monitor ever backs the robot up, and it
+steps back only where no forward step aside keeps the margin (or, in 3., where backing keeps
+the largest gap).
+
 It reads what a person tracker gives (positions, velocities, radii), the scan and the
 robot's own velocity, so the hardware bridge runs the same function (:func:`shield_state`).
-The env applies it when ``shield.enabled`` and reports ``info["shield"]`` (``""``, ``"slowed"``
-or ``"turned"``) and ``info["executed_action"]``, the normalised action the base got.
+The env applies it when ``shield.enabled`` and reports ``info["shield"]`` (``""``, ``"slowed"``,
+``"turned"`` or ``"backed"``) and ``info["executed_action"]``, the normalised action the base
+got (a step back shows as the slowest action the policy has).
 A run may train with it on (``configs/sac_general_monitor.yaml``): ``reward.monitor`` is
 paid for each step it changed, and ``sac.store_action`` says whether the replay buffer keeps
 the policy's action or the executed one.
@@ -56,6 +63,9 @@ class ShieldConfig:
     turns: tuple[float, ...] = (0.0, 0.5, -0.5, 1.0, -1.0)
     """Turn rates tried instead of the policy's, as fractions of ``robot.w_max``, each at
     the speeds ``scales`` times ``robot.v_max`` (empty: the monitor only slows)."""
+    reverse: float = num(0.0, ge=0, le=10.0, unit="m/s")
+    """Top speed in m/s at which a step aside may back the robot away (0: never; it needs
+    a base that reverses and a 360-degree scan, which the env checks)."""
 
     def __post_init__(self) -> None:
         validate(self, "shield", recursive=False)
@@ -99,13 +109,17 @@ def candidates(
     """The commands the monitor weighs, rows ``(vx, vy, w)``, and each one's speed scale:
     each scale of the policy's speed on its turn rate (the first ``len(cfg.scales)`` rows),
     then each turn of ``cfg.turns`` at each moving scale of the top speed, straight ahead
-    (a robot the policy stopped can still step out of a person's way)."""
+    (a robot the policy stopped can still step out of a person's way), then, with
+    ``cfg.reverse``, each turn at each moving scale of ``-cfg.reverse`` (scale negative)."""
     vx, vy, w = (float(c) for c in command)
+    moving = [s for s in cfg.scales if s > 0.0]
     rows = [(s * vx, s * vy, w) for s in cfg.scales]
-    rows += [
-        (s * robot.v_max, 0.0, t * robot.w_max) for t in cfg.turns for s in cfg.scales if s > 0.0
-    ]
-    scales = list(cfg.scales) + [s for _ in cfg.turns for s in cfg.scales if s > 0.0]
+    rows += [(s * robot.v_max, 0.0, t * robot.w_max) for t in cfg.turns for s in moving]
+    scales = list(cfg.scales) + [s for _ in cfg.turns for s in moving]
+    if cfg.reverse > 0.0:
+        back = [(t * robot.w_max, s) for t in (cfg.turns or (0.0,)) for s in moving]
+        rows += [(-s * cfg.reverse, 0.0, w_t) for w_t, s in back]
+        scales += [-s for _, s in back]
     return np.array(rows, dtype=np.float64), np.array(scales, dtype=np.float64)
 
 
@@ -159,7 +173,7 @@ def shield_command(
 ) -> tuple[tuple[float, float, float], str]:
     """The command the monitor lets through for the policy's body-frame ``command``
     ``(vx, vy, w)`` (see the module's doc), and what it did: ``""`` (let it through),
-    ``"slowed"`` or ``"turned"``.
+    ``"slowed"``, ``"turned"`` or ``"backed"``.
 
     ``people_xy``, ``people_v`` (n, 2) and ``people_r`` (n,) are the tracked persons in the
     map frame; ``scan_xy`` (m, 2) the scan's hit points in the map frame. Non-finite input
@@ -183,13 +197,13 @@ def shield_command(
     reach = robot.radius + people_r
     # Nobody within what any command could close in the horizon: the policy's command goes
     # through (the answer the full prediction would give, at a fraction of its cost).
-    top = max(robot.v_max, -robot.v_min, math.hypot(velocity[0], velocity[1]))
+    top = max(robot.v_max, -robot.v_min, cfg.reverse, math.hypot(velocity[0], velocity[1]))
     top += robot.vy_max if robot.kind == "holonomic" else 0.0
     closing = (top + np.hypot(people_v[:, 0], people_v[:, 1])) * cfg.horizon
     gap_now = np.hypot(*(people_xy - np.asarray(pose[:2], np.float64)).T) - reach
     if np.all(gap_now - closing >= cfg.margin):
         return own, ""
-    cands, _ = candidates(cfg, robot, own)
+    cands, scale = candidates(cfg, robot, own)
     mine = len(cfg.scales)  # the first rows: the policy's turn rate
     steps = max(1, math.ceil(cfg.horizon / dt - 1e-9))
     path = predict(robot, pose, velocity, cands, steps, dt)  # (c, k, 2)
@@ -200,7 +214,7 @@ def shield_command(
     person_gap = (np.hypot(dx, dy) - reach).min(axis=(1, 2))  # (c,)
     clear = person_gap >= cfg.margin
     if clear[:mine].any():
-        return _pick(cands, int(np.flatnonzero(clear[:mine])[0]), mine)
+        return _pick(cands, int(np.flatnonzero(clear[:mine])[0]), mine, scale)
     # Only a turn aside can keep the margin: check those against the scan.
     wall_ok = np.ones(len(cands), dtype=bool)
     pts = np.asarray(scan_xy, np.float64).reshape(-1, 2)
@@ -213,6 +227,8 @@ def shield_command(
     if len(safe):
         off = np.abs(cands[safe, 0] - own[0]) / robot.v_max
         off += np.abs(cands[safe, 2] - own[2]) / robot.w_max
+        # Backing up is the last resort: behind the robot the policy has no say.
+        off += 2.0 * (scale[safe] < 0.0)
         # Between equals, turn away from the nearest person: a turn towards the side they
         # are on costs a little more.
         nearest = int(np.argmin(gap_now))
@@ -223,13 +239,17 @@ def shield_command(
     else:
         pool = np.flatnonzero(wall_ok)
         index = int(pool[np.argmax(person_gap[pool])])
-    return _pick(cands, index, mine)
+    return _pick(cands, index, mine, scale)
 
 
-def _pick(cands: FloatArray, index: int, mine: int) -> tuple[tuple[float, float, float], str]:
+def _pick(
+    cands: FloatArray, index: int, mine: int, scale: FloatArray
+) -> tuple[tuple[float, float, float], str]:
     """Candidate ``index`` as a command, and what it is: the policy's own (row 0), a
-    slowing of it (rows below ``mine``) or a turn aside."""
+    slowing of it (rows below ``mine``), a turn aside or a step back (negative scale)."""
     out = (float(cands[index, 0]), float(cands[index, 1]), float(cands[index, 2]))
+    if scale[index] < 0.0:
+        return out, "backed"
     if index >= mine:
         return out, "turned"
     return out, "" if index == 0 else "slowed"
