@@ -99,8 +99,10 @@ def _add_sketch_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
     ui.add_argument("--backend", default="rules", help="lim2n.llm parser backend (default: rules)")
     ui.add_argument(
         "--people-monitor",
-        action="store_true",
-        help="slow or turn the policy's command aside before a person comes too close",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="slow, turn or back the policy's command before a person comes too close "
+        "(default: on; --no-people-monitor leaves it to the policy's run config)",
     )
     ui.add_argument(
         "--allow-host",

@@ -76,9 +76,10 @@ def test_the_people_monitor_slows_the_robot_before_a_person_ahead() -> None:
             cmds.append(ctl.tick(now))
         return cmds
 
-    plain = drive()
+    plain = drive(shield=ShieldConfig(enabled=False))  # off: the model's run config decides
     assert all(c.vx == pytest.approx(0.6) and c.monitor == "" for c in plain)
-    watched = drive(shield=ShieldConfig(enabled=True))
+    watched = drive()  # on by default
+    assert watched == drive(shield=ShieldConfig(enabled=True))
     assert all(not c.stopped and c.monitor.startswith("people monitor ") for c in watched)
     assert "the policy asked 0.60 m/s" in watched[0].monitor
     assert all(c.vx < 0.6 or c.w != 0.0 for c in watched)

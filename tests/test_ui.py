@@ -286,6 +286,16 @@ def test_people_monitor_switches_the_shield_on_for_free_runs_and_scenarios() -> 
     assert free.config.shield.enabled
 
 
+def test_the_people_monitor_is_on_unless_switched_off() -> None:
+    from lim2n.cli import build_parser
+    from lim2n.ui.config import UIConfig
+
+    assert UIConfig().people_monitor
+    parser = build_parser()
+    assert parser.parse_args(["ui"]).people_monitor
+    assert not parser.parse_args(["ui", "--no-people-monitor"]).people_monitor
+
+
 # -- voice ------------------------------------------------------------------------------------
 def test_transcribe_accepts_a_short_wav(client: TestClient) -> None:
     r = client.post("/api/transcribe", content=wav_bytes(), headers={"content-type": "audio/wav"})

@@ -102,11 +102,13 @@ class ControllerConfig:
     this long (a restarted simulator or bag)."""
     persons_frame: Frame = "robot"
     """Frame of the tracked persons: ``robot`` or ``odom``."""
-    shield: ShieldConfig = field(default_factory=ShieldConfig)
+    shield: ShieldConfig = field(default_factory=lambda: ShieldConfig(enabled=True))
     """The people monitor (:mod:`lim2n.envs.shield`) on the tracked persons and the scan:
-    it slows or turns the policy's command aside before a person comes too close. Off here,
-    the model's run config's ``shield`` section decides (off unless it says otherwise). A
-    lost VIP counts as a person standing where it was last seen."""
+    it slows or turns the policy's command aside before a person comes too close. On by
+    default (on Benchmark v2 it cuts the shipped policy's collisions with people from 18% to
+    3% in Pedestrian); off here (``enabled: false``), the model's run config's ``shield``
+    section decides (off unless it trained with one). A lost VIP counts as a person
+    standing where it was last seen."""
 
     def __post_init__(self) -> None:
         validate(self)

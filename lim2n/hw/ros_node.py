@@ -133,9 +133,9 @@ class NodeParams:
     goal: list[float] = field(default_factory=list)
     """Optional ``[x, y]`` (map frame): start with a goto mission to it."""
     torch_threads: int = 1
-    people_monitor: bool = False
+    people_monitor: bool = True
     """Run the people monitor (lim2n.envs.shield, its default settings) on the tracked
-    persons; off, the model's run config decides (on if it trained with one)."""
+    persons (the default); off, the model's run config decides (on if it trained with one)."""
 
     def __post_init__(self) -> None:
         validate(self, "ros parameter")

@@ -33,7 +33,7 @@ def ui_command(args: argparse.Namespace) -> int:
             policy=args.policy,
             backend=args.backend,
             allowed_hosts=hosts,
-            people_monitor=bool(getattr(args, "people_monitor", False)),
+            people_monitor=bool(getattr(args, "people_monitor", True)),
         )
     except InputError as exc:
         message = one_line(str(exc)).replace("UIConfig.allowed_hosts", "--allow-host")

@@ -48,9 +48,11 @@ class UIConfig:
     ``gap``, ``random``, or an SB3 SAC ``.zip``."""
     backend: str = "rules"
     """``lim2n.llm`` parser backend."""
-    people_monitor: bool = False
+    people_monitor: bool = True
     """Run the people monitor (:mod:`lim2n.envs.shield`) between the policy and the robot,
-    whatever the policy's run config says."""
+    whatever the policy's run config says (off: the run config decides). On by default: on
+    Benchmark v2 it cuts the shipped policy's collisions with people from 18% to 3%
+    (Pedestrian)."""
     pixels_per_metre: int = num(60, ge=10, le=200, unit="px/m")
     """Scale of the map picture."""
     max_picture_side: int = num(4000, ge=200, le=16000, unit="px")
