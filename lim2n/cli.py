@@ -154,6 +154,10 @@ def _add_replay_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]
     p.add_argument("--odom-timeout", type=float, default=0.5, help="stale odometry after s")
     p.add_argument("--rate-hz", type=float, default=None, help="nominal control rate (10)")
     p.add_argument("--no-plot", action="store_true", help="write the CSV only")
+    p.add_argument(
+        "--people-monitor", action=argparse.BooleanOptionalAction, default=True,
+        help="run the people monitor on the recorded persons, as the robot does (default: on)",
+    )  # fmt: skip
     p.set_defaults(func=_replay)
 
 

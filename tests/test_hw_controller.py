@@ -278,3 +278,44 @@ def test_node_params_and_missing_rclpy_message() -> None:
         with pytest.raises(ImportError, match=r"ROS 2 install.*source .*lim2n\[hw\]"):
             ros_node.import_ros()
         assert ros_node.main([]) == 2  # a one-line message on stderr, no traceback
+
+
+def test_which_people_monitor_the_robot_runs() -> None:
+    from lim2n.envs.shield import ShieldConfig
+    from lim2n.hw.controller import people_monitor
+
+    own = ShieldConfig(enabled=True, margin=0.5)
+    trained = ShieldConfig(enabled=True, margin=0.2)
+    off = ShieldConfig()
+    assert people_monitor(None, off) == ShieldConfig(enabled=True)  # the default: on
+    assert people_monitor(None, trained) == trained  # a model's own settings are kept
+    assert people_monitor(own, trained) == own
+    assert people_monitor(ShieldConfig(enabled=False), off) == off  # switched off
+    assert people_monitor(ShieldConfig(enabled=False), trained) == trained
+    assert ready().shield.enabled
+    assert not ready(shield=ShieldConfig(enabled=False)).shield.enabled
+
+
+def test_backing_up_on_the_robot_is_checked() -> None:
+    from lim2n.envs.shield import ShieldConfig
+    from lim2n.hw.observation import BridgeError
+
+    with pytest.raises(BridgeError, match="faster than the robot's v_max"):
+        ready(shield=ShieldConfig(enabled=True, reverse=2.0))
+    front = NavEnvAdapter({"lidar": {"fov": 4.7, "num_beams": 270}})
+    with pytest.raises(BridgeError, match="see behind"):
+        BridgeController(
+            front, Recorder(), ControllerConfig(shield=ShieldConfig(enabled=True, reverse=0.3))
+        )
+
+
+def test_the_safety_stop_does_not_back_up_blind() -> None:
+    from lim2n.hw.safety import SafetyStop
+
+    stop = SafetyStop(0.2, 0.1, 0.5)
+    ahead = np.radians(np.arange(-90, 91, 1.0))  # a front-only scanner
+    ranges = np.full(len(ahead), 4.0)
+    assert stop.check(0.3, 0.0, ranges, ahead)[0] == ""
+    assert "does not see behind" in stop.check(-0.3, 0.0, ranges, ahead)[0]
+    everywhere = np.radians(np.arange(-180, 180, 1.0))
+    assert stop.check(-0.3, 0.0, np.full(360, 4.0), everywhere)[0] == ""

@@ -345,3 +345,36 @@ def test_the_env_backs_the_robot_away_when_the_monitor_may():
     assert backed and v_min < 0.0
     # The executed action shows a step back as the slowest action the policy has.
     assert all(i["executed_action"][0] == -1.0 for i in backed)
+
+
+def test_backing_up_waits_until_no_forward_step_is_safe():
+    # The policy turns in place; a person comes from the left. A forward turn keeps the
+    # margin, so the robot does not back up, whatever the cost of turning the other way.
+    command, did = monitor(
+        (0.0, 0.0, 1.5), [[0.0, 1.45]], [[0.49, -0.83]], velocity=(0.0, 0.0, 0.0), cfg=BACK
+    )
+    assert did != "backed" and command[0] >= 0.0
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        own = (float(rng.uniform(0, 0.6)), 0.0, float(rng.uniform(-1.5, 1.5)))
+        xy = rng.uniform(-2, 2, (1, 2))
+        v = rng.uniform(-1.2, 1.2, (1, 2))
+        plain, _ = monitor(own, xy, v, velocity=(0.0, 0.0, 0.0))
+        backing, did = monitor(own, xy, v, velocity=(0.0, 0.0, 0.0), cfg=BACK)
+        assert (did == "backed") == (backing[0] < 0.0)
+        if did == "backed":
+            # Only where the monitor without reversing had no safe forward step either.
+            steps = round(ON.horizon / 0.1)
+            path = predict(ROBOT, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), np.array([plain]), steps, 0.1)
+            people = xy[0] + 0.1 * np.arange(1, steps + 1)[:, None] * v[0]
+            gap = np.hypot(*(path[0] - people).T).min() - 0.45
+            assert gap < ON.margin
+
+
+def test_a_step_is_the_old_integration_bit_for_bit():
+    # twist() may land an ulp above v_max; step() integrates it as it is (drive() clamps).
+    robot = make_robot(RobotConfig(v_min=-0.25, v_max=0.3))
+    robot.reset((0.0, 0.0, 0.0))
+    for _ in range(10):
+        robot.step(np.array([1.0, 0.0]), 0.1)
+    assert robot.v == robot.twist(np.array([1.0, 0.0]))[0]

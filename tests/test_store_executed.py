@@ -127,6 +127,11 @@ def test_store_action_is_checked() -> None:
     from_dict(
         TrainConfig, {"env": {"reward": {"monitor": -0.1}}, "sac": {"store_action": "executed"}}
     )
+    # A step back is no action the policy has: training with it is refused.
+    backing = {**CROWDED, "shield": {"enabled": True, "reverse": 0.3}}
+    with pytest.raises(ConfigError, match=r"shield\.reverse in env"):
+        from_dict(TrainConfig, {"env": backing})
+    from_dict(TrainConfig, {"env": {"shield": {"reverse": 0.3}}})  # the monitor off: fine
 
 
 class Probe(BaseCallback):

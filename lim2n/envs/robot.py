@@ -115,7 +115,7 @@ class UnicycleRobot:
         """Apply a normalised action for ``dt`` seconds."""
         if not (math.isfinite(float(action[0])) and math.isfinite(float(action[1]))):
             raise ValueError(f"action must be finite, got {list(action)}")
-        self.drive(self.twist(action), dt)
+        self._integrate(self.twist(action), dt)
 
     def drive(self, twist: tuple[float, float, float], dt: float) -> None:
         """Drive the body-frame ``twist`` (vx, vy, w) for ``dt`` seconds, within the base's
@@ -124,8 +124,19 @@ class UnicycleRobot:
         if not all(math.isfinite(float(t)) for t in twist):
             raise ValueError(f"twist must be finite, got {list(twist)}")
         cfg = self.config
-        v_cmd = min(cfg.v_max, max(-cfg.v_max, float(twist[0])))
-        w_cmd = min(cfg.w_max, max(-cfg.w_max, float(twist[2])))
+        self._integrate(
+            (
+                min(cfg.v_max, max(-cfg.v_max, float(twist[0]))),
+                min(cfg.vy_max, max(-cfg.vy_max, float(twist[1]))),
+                min(cfg.w_max, max(-cfg.w_max, float(twist[2]))),
+            ),
+            dt,
+        )
+
+    def _integrate(self, twist: tuple[float, float, float], dt: float) -> None:
+        """One step of ``dt`` seconds towards the command ``twist``, acceleration-limited."""
+        cfg = self.config
+        v_cmd, w_cmd = twist[0], twist[2]
         dv = cfg.a_max * dt
         dw = cfg.alpha_max * dt
         self.v = min(self.v + dv, max(self.v - dv, v_cmd))
@@ -175,15 +186,11 @@ class HolonomicRobot(UnicycleRobot):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape[0] != 3 or not np.all(np.isfinite(a)):
             raise ValueError(f"action must be 3 finite numbers (vx, vy, w), got {list(a)}")
-        self.drive(self.twist(a), dt)
+        self._integrate(self.twist(a), dt)
 
-    def drive(self, twist: tuple[float, float, float], dt: float) -> None:
-        if not all(math.isfinite(float(t)) for t in twist):
-            raise ValueError(f"twist must be finite, got {list(twist)}")
+    def _integrate(self, twist: tuple[float, float, float], dt: float) -> None:
         cfg = self.config
-        vx_cmd = min(cfg.v_max, max(-cfg.v_max, float(twist[0])))
-        vy_cmd = min(cfg.vy_max, max(-cfg.vy_max, float(twist[1])))
-        w_cmd = min(cfg.w_max, max(-cfg.w_max, float(twist[2])))
+        vx_cmd, vy_cmd, w_cmd = twist
         dvx, dvy = vx_cmd - self.v, vy_cmd - self.vy
         change = math.hypot(dvx, dvy)
         limit = cfg.a_max * dt

@@ -62,7 +62,8 @@ class ShieldConfig:
     """The speed scales tried, 1 first, then slower ones."""
     turns: tuple[float, ...] = (0.0, 0.5, -0.5, 1.0, -1.0)
     """Turn rates tried instead of the policy's, as fractions of ``robot.w_max``, each at
-    the speeds ``scales`` times ``robot.v_max`` (empty: the monitor only slows)."""
+    the speeds ``scales`` times ``robot.v_max`` (empty: the monitor only slows, or, with
+    ``reverse``, slows or backs straight away)."""
     reverse: float = num(0.0, ge=0, le=10.0, unit="m/s")
     """Top speed in m/s at which a step aside may back the robot away (0: never; it needs
     a base that reverses and a 360-degree scan, which the env checks)."""
@@ -224,17 +225,19 @@ def shield_command(
         wall_gap = near.min(axis=1).reshape(len(cands) - mine, steps).min(axis=1) - robot.radius
         wall_ok[mine:] = wall_gap >= cfg.wall_margin
     safe = np.flatnonzero(clear & wall_ok)
+    # Backing up is the last resort: behind the robot the policy has no say.
+    if (scale[safe] >= 0.0).any():
+        safe = safe[scale[safe] >= 0.0]
     if len(safe):
         off = np.abs(cands[safe, 0] - own[0]) / robot.v_max
         off += np.abs(cands[safe, 2] - own[2]) / robot.w_max
-        # Backing up is the last resort: behind the robot the policy has no say.
-        off += 2.0 * (scale[safe] < 0.0)
         # Between equals, turn away from the nearest person: a turn towards the side they
-        # are on costs a little more.
+        # are on costs a little more (backing up, a left turn swings the body right).
         nearest = int(np.argmin(gap_now))
         rel = people_xy[nearest] - np.asarray(pose[:2])
         side = math.remainder(math.atan2(rel[1], rel[0]) - float(pose[2]), math.tau)
-        off += 1e-3 * (np.sign(cands[safe, 2]) == np.sign(side))
+        swing = np.sign(cands[safe, 2]) * np.where(scale[safe] < 0.0, -1.0, 1.0)
+        off += 1e-3 * (swing == np.sign(side))
         index = int(safe[np.argmin(off)])
     else:
         pool = np.flatnonzero(wall_ok)

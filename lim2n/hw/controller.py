@@ -26,7 +26,7 @@ import logging
 import math
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -102,17 +102,19 @@ class ControllerConfig:
     this long (a restarted simulator or bag)."""
     persons_frame: Frame = "robot"
     """Frame of the tracked persons: ``robot`` or ``odom``."""
-    shield: ShieldConfig = field(default_factory=lambda: ShieldConfig(enabled=True))
+    shield: ShieldConfig | None = None
     """The people monitor (:mod:`lim2n.envs.shield`) on the tracked persons and the scan:
-    it slows or turns the policy's command aside before a person comes too close. On by
-    default (on Benchmark v2 it cuts the shipped policy's collisions with people from 18% to
-    3% in Pedestrian); off here (``enabled: false``), the model's run config's ``shield``
-    section decides (off unless it trained with one). A lost VIP counts as a person
-    standing where it was last seen."""
+    it slows or turns the policy's command aside before a person comes too close.
+    ``None`` (the default): the model's run config's ``shield`` section where it is on (a
+    model trained with its own monitor keeps its settings), else the default monitor, on
+    (on Benchmark v2 it cuts the shipped policy's collisions with people from 18% to 3% in
+    Pedestrian). A section given here with ``enabled: true`` is used as it is; with
+    ``enabled: false`` the model's run config decides (off unless it trained with one). A
+    lost VIP counts as a person standing where it was last seen."""
 
     def __post_init__(self) -> None:
         validate(self)
-        if not isinstance(self.shield, ShieldConfig):
+        if self.shield is not None and not isinstance(self.shield, ShieldConfig):
             raise BridgeError(
                 f"shield: expected a ShieldConfig (from a mapping, via the config loader), got "
                 f"{self.shield!r}"
@@ -184,6 +186,18 @@ class BridgeController:
         self.config = cfg = config or ControllerConfig()
         radius = adapter.config.robot.radius
         self.safety = SafetyStop(radius, cfg.stop_distance, cfg.stop_half_width)
+        self.shield = people_monitor(cfg.shield, adapter.config.shield)
+        robot, fov = adapter.config.robot, adapter.config.lidar.fov
+        if self.shield.enabled and self.shield.reverse > robot.v_max:
+            raise BridgeError(
+                f"people monitor: shield.reverse {self.shield.reverse:g} m/s is faster than "
+                f"the robot's v_max {robot.v_max:g} m/s; lower it"
+            )
+        if self.shield.enabled and self.shield.reverse > 0 and fov < 2 * math.pi - 1e-6:
+            raise BridgeError(
+                f"people monitor: shield.reverse backs the robot up, which needs the model's "
+                f"scan to see behind (lidar.fov 2*pi), got {fov:g}; set shield.reverse: 0"
+            )
         self.logger = logger or LOG
         self.warn = Throttle(self.logger.warning, WARN_INTERVAL)
         self._errors = Throttle(self.logger.error, WARN_INTERVAL)
@@ -451,7 +465,9 @@ class BridgeController:
         if action.shape != a.action_space.shape or not np.all(np.isfinite(action)):
             return stop(f"policy gave a bad action {action.tolist()}")
         twist = a.robot.twist(action)
-        shield = cfg.shield if cfg.shield.enabled else a.config.shield
+        shield = self.shield
+        if shield.reverse > 0 and not self.safety.sector(math.pi, res.raw_angles).any():
+            shield = replace(shield, reverse=0.0)  # this scanner does not see behind
         monitor = ""
         if shield.enabled and len(a.crowd):
             asked = twist
@@ -509,6 +525,17 @@ class BridgeController:
         dw = rc.alpha_max * dt
         w = min(prev.w + dw, max(prev.w - dw, w))
         return vx, vy, w
+
+
+def people_monitor(own: ShieldConfig | None, model: ShieldConfig) -> ShieldConfig:
+    """The monitor a controller runs (see :attr:`ControllerConfig.shield`): ``own`` where it
+    is on; else the model's run config's where that is on; else, with ``own`` unset, the
+    default monitor, on; else (``own`` switched off) the model's, off."""
+    if own is not None and own.enabled:
+        return own
+    if model.enabled or own is not None:
+        return model
+    return ShieldConfig(enabled=True)
 
 
 def _or0(now: float) -> float:

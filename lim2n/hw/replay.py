@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from lim2n.config import ConfigError, parse_json, read_text
+from lim2n.envs.shield import ShieldConfig
 from lim2n.envs.static_map import StaticMap
 from lim2n.errors import InputError
 from lim2n.hw.controller import BridgeController, ControllerConfig, controller_for
@@ -68,12 +69,14 @@ COLUMNS = (
     "w",
     "reason",
     "safety",
+    "monitor",
 )
 """CSV columns: time since the bag's start (s), robot pose in map (m, rad), measured speeds,
 g^t (map), distance to it, nearest merged-scan range (m), persons tracked, the bearing of
 the path subgoal the policy saw (rad, left positive; NaN when it observes none or did not
-drive), the command (m/s, m/s, rad/s), why the robot was stopped (empty while driving) and
-why the safety stop zeroed the linear speed of a driving command (empty: it did not)."""
+drive), the command (m/s, m/s, rad/s), why the robot was stopped (empty while driving),
+why the safety stop zeroed the linear speed of a driving command (empty: it did not) and
+what the people monitor changed (empty: nothing; ``--no-people-monitor`` switches it off)."""
 
 
 class ReplayError(InputError):
@@ -310,6 +313,7 @@ def _run(
                     "w": cmd.w,
                     "reason": cmd.reason,
                     "safety": cmd.safety,
+                    "monitor": cmd.monitor,
                 }
             )
             scans.append(a.scan.copy() if a.has_scan else np.full(a.lidar.num_beams, np.nan))
@@ -348,7 +352,7 @@ def write_plot(result: ReplayResult, path: Path, ctl: BridgeController) -> Path:
     col = {
         k: np.array([r[k] for r in rows], dtype=float)
         for k in COLUMNS
-        if k not in ("reason", "safety")
+        if k not in ("reason", "safety", "monitor")
     }
     stopped = np.array([bool(r["reason"]) for r in rows])
     scans = result.scans if result.scans is not None else np.zeros((len(rows), 1))
@@ -438,6 +442,7 @@ def main(args: Any) -> int:
         config = ControllerConfig(
             scan_timeout=args.scan_timeout,
             odom_timeout=args.odom_timeout,
+            shield=None if getattr(args, "people_monitor", True) else ShieldConfig(enabled=False),
             **({"rate_hz": args.rate_hz} if args.rate_hz else {}),
         )
     except ConfigError as exc:  # names the field: scan_timeout is --scan-timeout

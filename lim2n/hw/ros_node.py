@@ -134,8 +134,9 @@ class NodeParams:
     """Optional ``[x, y]`` (map frame): start with a goto mission to it."""
     torch_threads: int = 1
     people_monitor: bool = True
-    """Run the people monitor (lim2n.envs.shield, its default settings) on the tracked
-    persons (the default); off, the model's run config decides (on if it trained with one)."""
+    """Run the people monitor (lim2n.envs.shield) on the tracked persons: the model's run
+    config's where it trained with one, else the default settings (the default); off, the
+    model's run config decides (on only if it trained with one)."""
 
     def __post_init__(self) -> None:
         validate(self, "ros parameter")
@@ -175,7 +176,7 @@ class NodeParams:
             for f in dataclasses.fields(ControllerConfig)
             if f.name not in ("persons_frame", "shield")
         }
-        shield = ShieldConfig(enabled=self.people_monitor)
+        shield = None if self.people_monitor else ShieldConfig(enabled=False)
         return ControllerConfig(**shared, persons_frame=frame, shield=shield)
 
     def build_controller(

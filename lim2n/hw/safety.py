@@ -8,8 +8,9 @@ place stays allowed, so the policy can turn away. It looks in a sector of ``half
 round the direction of travel: ahead for ``vx > 0``, behind for ``vx < 0``, and the slide
 direction of a holonomic base. A too-close beam counts as 0 m, and a sector whose beams are
 all invalid (NaN, beyond range_max) stops the robot too: it cannot see where it goes. A
-direction the scanner does not cover at all (behind a front-only scanner) cannot be checked
-and is left to the policy: the robot's ``v_min = 0`` default keeps it from reversing.
+direction the scanner does not cover at all cannot be checked: backing up there (behind a
+front-only scanner) stops the robot, a sideways slide is left to the policy. (A policy with
+the default ``v_min = 0`` never reverses; the people monitor's ``shield.reverse`` may.)
 """
 
 from __future__ import annotations
@@ -57,6 +58,8 @@ class SafetyStop:
         heading = math.atan2(vy, vx)
         inside = self.sector(heading, angles)
         if not inside.any():  # the scanner does not look that way
+            if abs(heading) > 0.5 * math.pi:
+                return "safety stop: the scanner does not see behind", math.nan
             return "", math.nan
         near = float(ranges[inside].min())
         where = _direction(heading)

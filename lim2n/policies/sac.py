@@ -211,6 +211,13 @@ class TrainConfig:
                     "monitor chose; use store_action: policy with the penalty, or set "
                     "reward.monitor: 0"
                 )
+        backing = [w for w, env in self._envs() if env.shield.enabled and env.shield.reverse > 0]
+        if backing:
+            raise ConfigError(
+                f"shield.reverse in {', '.join(backing)}: a step back is not an action the "
+                "policy has, so the replay buffer cannot hold what the base did; train with "
+                "shield.reverse: 0 and switch it on where the policy runs"
+            )
         if self.vec_env not in ("subproc", "dummy"):
             raise ConfigError(f"vec_env must be 'subproc' or 'dummy', got {self.vec_env!r}")
         last = 0
