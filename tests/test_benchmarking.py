@@ -184,3 +184,39 @@ def test_env_settings_reach_every_episode_and_the_report(tmp_path: Path) -> None
         EvalConfig(env=("lidar.num_beams=90",))
     with pytest.raises(ConfigError, match=r"pedestrians\.cuont"):
         EvalConfig(env=("pedestrians.cuont=1",))
+
+
+def test_seeds_benchmark_pools_the_unseen_maps_and_sums_up_the_seeds(
+    tmp_path: Path, capsys
+) -> None:
+    import importlib.util
+    import json
+
+    path = Path(__file__).parents[1] / "benchmarks" / "seeds_benchmark.py"
+    spec = importlib.util.spec_from_file_location("seeds_benchmark", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+
+    def cell(success: float, episodes: int = 100) -> dict:
+        rates = {k: 0.0 for _, k, _ in module.COLUMNS}
+        return {**rates, "success_rate": success, "collision": 1 - success, "episodes": episodes}
+
+    def summary(apartment: float, unseen: float) -> dict:
+        per_map = {m: {"crowd": {"lim2n": cell(unseen)}} for m in module.UNSEEN}
+        per_map["doorway_flat"]["crowd"]["lim2n"] = cell(unseen - 0.3, episodes=50)
+        per_map["apartment"] = {"crowd": {"lim2n": cell(apartment)}}
+        tests = {"follow": cell(0.5), "guide": cell(0.7)}
+        return {"crowd": {"lim2n": {**cell(0.6), "per_test": tests}}, "per_map": per_map}
+
+    for name, s in (("seed-0", summary(0.8, 0.9)), ("seed-1", summary(0.6, 0.7))):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "summary.json").write_text(json.dumps(s))
+    f = module.figures(summary(0.8, 0.9), "crowd", "lim2n")
+    # Weighted by episodes: (100 * 0.9 + 100 * 0.9 + 50 * 0.6) / 250.
+    assert f["unseen success"] == pytest.approx(0.84) and f["apartment success"] == 0.8
+    assert f["follow"] == 0.5 and f["guide"] == 0.7
+    assert module.main([str(tmp_path / "seed-0"), str(tmp_path / "seed-1")]) == 0
+    out = capsys.readouterr().out
+    assert "| crowd | seed-0 | 84 |" in out and "| crowd | mean ± sd | 74 ± 14 |" in out
+    assert module.main([str(tmp_path / "missing")]) == 2
