@@ -264,6 +264,13 @@ def test_node_params_and_missing_rclpy_message() -> None:
     p = ros_node.NodeParams.from_mapping({"rate_hz": 20, "persons_type": "pose_array"})
     cfg = p.controller_config()
     assert cfg.rate_hz == 20.0 and cfg.persons_frame == "odom"
+    assert cfg.shield is None  # the people monitor: the model's where on, else the default
+    off = ros_node.NodeParams.from_mapping({"people_monitor": False}).controller_config()
+    assert off.shield is not None and not off.shield.enabled
+    back = ros_node.NodeParams.from_mapping({"people_monitor_reverse": 0.6}).controller_config()
+    assert back.shield is not None and back.shield.enabled and back.shield.reverse == 0.6
+    with pytest.raises(ValueError, match="people_monitor_reverse"):
+        ros_node.NodeParams.from_mapping({"people_monitor_reverse": -0.1})
     with pytest.raises(ValueError, match=r"unknown key ros parameter\.rate in NodeParams"):
         ros_node.NodeParams.from_mapping({"rate": 20.0})
     with pytest.raises(ValueError, match="goal: expected a list"):
