@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -12,7 +11,7 @@ from lim2n.envs.constraints import RandomConstraintsConfig
 from lim2n.envs.lidar import LidarConfig
 from lim2n.envs.pedestrians import PedestrianConfig
 from lim2n.envs.robot import RobotConfig
-from lim2n.envs.shield import ShieldConfig
+from lim2n.envs.shield import ShieldConfig, reverse_problem
 from lim2n.envs.tasks import TaskConfig
 from lim2n.envs.world import WorldConfig
 
@@ -131,17 +130,9 @@ class EnvConfig:
                     f"{name}: expected a {section.__name__}, got {type(value).__name__}"
                 )
         validate(self)
-        back = self.shield.reverse
-        if back > self.robot.v_max:
-            raise ConfigError(
-                f"shield.reverse: at most robot.v_max ({self.robot.v_max:g} m/s), the base's "
-                f"top speed backwards too; got {back:g}"
-            )
-        if back > 0 and self.lidar.fov < 2 * math.pi - 1e-6:
-            raise ConfigError(
-                f"shield.reverse: backing the robot up needs a scan that sees behind it "
-                f"(lidar.fov 2*pi), got lidar.fov {self.lidar.fov:g}; set shield.reverse: 0"
-            )
+        problem = reverse_problem(self.shield, self.robot, self.lidar.fov)
+        if problem:
+            raise ConfigError(problem)
 
     @classmethod
     def load(cls, source: EnvConfig | dict[str, Any] | str | Path | None) -> EnvConfig:

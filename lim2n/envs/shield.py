@@ -91,6 +91,23 @@ class ShieldConfig:
         object.__setattr__(self, "turns", turns)
 
 
+def reverse_problem(cfg: ShieldConfig, robot: RobotConfig, fov: float) -> str:
+    """Why ``cfg.reverse`` cannot back up this robot with a scan of ``fov`` rad ("": it
+    can). The env's config and the hardware bridge both check it."""
+    if cfg.reverse > robot.v_max:
+        return (
+            f"shield.reverse {cfg.reverse:g} m/s is faster than the robot's v_max "
+            f"({robot.v_max:g} m/s); at most robot.v_max, the base's top speed backwards too"
+        )
+    if cfg.reverse > 0 and fov < 2 * math.pi - 1e-6:
+        return (
+            f"shield.reverse: backing up needs a scan that sees behind the robot (lidar.fov "
+            f"2*pi), got lidar.fov {fov:g}; a robot that cannot see behind must not back up: "
+            "set shield.reverse: 0"
+        )
+    return ""
+
+
 def _numbers(key: str, value: Any, example: str) -> tuple[float, ...]:
     """``value`` as a tuple of finite floats; ConfigError naming ``key`` otherwise."""
     try:
@@ -293,6 +310,7 @@ __all__ = [
     "ShieldConfig",
     "candidates",
     "predict",
+    "reverse_problem",
     "scan_points",
     "shield_command",
     "shield_state",

@@ -34,7 +34,7 @@ import numpy as np
 
 from lim2n.config import num, validate
 from lim2n.envs.constraints import Mission
-from lim2n.envs.shield import ShieldConfig, shield_state
+from lim2n.envs.shield import ShieldConfig, reverse_problem, shield_state
 from lim2n.envs.static_map import StaticMap
 from lim2n.errors import InputError
 from lim2n.hw.messages import Odometry, Persons, map_from_msg
@@ -187,17 +187,9 @@ class BridgeController:
         radius = adapter.config.robot.radius
         self.safety = SafetyStop(radius, cfg.stop_distance, cfg.stop_half_width)
         self.shield = people_monitor(cfg.shield, adapter.config.shield)
-        robot, fov = adapter.config.robot, adapter.config.lidar.fov
-        if self.shield.enabled and self.shield.reverse > robot.v_max:
-            raise BridgeError(
-                f"people monitor: shield.reverse {self.shield.reverse:g} m/s is faster than "
-                f"the robot's v_max {robot.v_max:g} m/s; lower it"
-            )
-        if self.shield.enabled and self.shield.reverse > 0 and fov < 2 * math.pi - 1e-6:
-            raise BridgeError(
-                f"people monitor: shield.reverse backs the robot up, which needs the model's "
-                f"scan to see behind (lidar.fov 2*pi), got {fov:g}; set shield.reverse: 0"
-            )
+        problem = reverse_problem(self.shield, adapter.config.robot, adapter.config.lidar.fov)
+        if self.shield.enabled and problem:
+            raise BridgeError(f"people monitor: {problem}")
         self.logger = logger or LOG
         self.warn = Throttle(self.logger.warning, WARN_INTERVAL)
         self._errors = Throttle(self.logger.error, WARN_INTERVAL)
