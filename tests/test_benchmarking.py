@@ -220,3 +220,45 @@ def test_seeds_benchmark_pools_the_unseen_maps_and_sums_up_the_seeds(
     out = capsys.readouterr().out
     assert "| crowd | seed-0 | 84 |" in out and "| crowd | mean ± sd | 74 ± 14 |" in out
     assert module.main([str(tmp_path / "missing")]) == 2
+
+
+def test_paired_runs_pairs_episodes_and_counts_who_got_better(tmp_path: Path, capsys) -> None:
+    import importlib.util
+    import json
+
+    path = Path(__file__).parents[1] / "benchmarks" / "paired_runs.py"
+    spec = importlib.util.spec_from_file_location("paired_runs", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+
+    def episode(seed: int, success: bool, people: bool = False, time_s: float = 10.0) -> dict:
+        return {
+            "map": "studio", "scenario": "crowd", "method": "lim2n", "test": "1",
+            "seed": seed, "task": "goto", "success": success, "collision": people,
+            "collision_pedestrian": people, "time_s": time_s,
+        }  # fmt: skip
+
+    # Base: 2 of 4 succeed, 2 hit a person; new: 3 of 3 succeed (seed 3 not run).
+    base = [episode(0, True), episode(1, False, True), episode(2, False, True), episode(3, True)]
+    new = [episode(0, True, time_s=12.0), episode(1, True), episode(2, True)]
+    (tmp_path / "base").mkdir()
+    (tmp_path / "base" / "episodes.json").write_text(json.dumps(base))
+    (tmp_path / "new").mkdir()  # a stopped run: only its journal, the run line first
+    lines = [{"format": "lim2n-benchmark-journal/1", "run": {}}, *new]
+    (tmp_path / "new" / "episodes.jsonl").write_text("\n".join(map(json.dumps, lines)))
+    groups, base_only, new_only = module.pair(base, module.load(tmp_path / "new"))
+    assert (base_only, new_only) == (1, 0) and len(groups[("crowd", "lim2n")]) == 3
+    assert module.main([str(tmp_path / "base"), str(tmp_path / "new")]) == 0
+    out = capsys.readouterr().out
+    # Success 33.3 -> 100 on the 3 pairs: 2 better, none worse; people 66.7 -> 0: 2 better.
+    row = next(line for line in out.splitlines() if line.startswith("| crowd lim2n"))
+    assert "| 3 | 33.3 → 100.0 | 2 / 0 (0.5) | 66.7 → 0.0 | 2 / 0 (0.5) |" in row
+    assert row.endswith("| 10.0 → 10.7 |")  # mean time of the successes: (12 + 10 + 10) / 3
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "episodes.json").write_text(json.dumps([episode(9, True)]))
+    assert module.main([str(tmp_path / "base"), str(tmp_path / "other")]) == 2
+    assert "no episode" in capsys.readouterr().err
+    assert module.main([str(tmp_path / "base"), str(tmp_path / "missing")]) == 2
+    with pytest.raises(ValueError, match="twice"):
+        module.pair(base + base[:1], new)

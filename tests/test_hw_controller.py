@@ -269,6 +269,10 @@ def test_node_params_and_missing_rclpy_message() -> None:
     assert off.shield is not None and not off.shield.enabled
     back = ros_node.NodeParams.from_mapping({"people_monitor_reverse": 0.6}).controller_config()
     assert back.shield is not None and back.shield.enabled and back.shield.reverse == 0.6
+    assert back.shield.stand_last
+    first = {"people_monitor_stand_last": False}
+    halting = ros_node.NodeParams.from_mapping(first).controller_config().shield
+    assert halting is not None and halting.enabled and not halting.stand_last
     with pytest.raises(ValueError, match="people_monitor_reverse"):
         ros_node.NodeParams.from_mapping({"people_monitor_reverse": -0.1})
     with pytest.raises(ValueError, match=r"unknown key ros parameter\.rate in NodeParams"):

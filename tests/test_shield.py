@@ -378,3 +378,43 @@ def test_a_step_is_the_old_integration_bit_for_bit():
     for _ in range(10):
         robot.step(np.array([1.0, 0.0]), 0.1)
     assert robot.v == robot.twist(np.array([1.0, 0.0]))[0]
+
+
+def test_stand_last_steps_round_a_person_who_waits_instead_of_halting():
+    # A person standing 0.77 m away, 67 deg to the left, as a guided VIP waits for its robot
+    # (a trace of Benchmark v2's doorway_flat guiding test): each slowed
+    # command closes on them, so the default monitor halts the robot, and a person who waits
+    # for it keeps it halted for ever.
+    person, still = [[0.3, 0.71]], [[0.0, 0.0]]
+    halting = ShieldConfig(enabled=True, stand_last=False)
+    command, did = monitor((0.6, 0.0, 0.0), person, still, velocity=(0.0, 0.0, 0.0), cfg=halting)
+    assert (did, command[0]) == ("slowed", 0.0)
+    cfg = ON
+    assert cfg.stand_last
+    command, did = monitor((0.6, 0.0, 0.0), person, still, velocity=(0.0, 0.0, 0.0), cfg=cfg)
+    assert did == "turned" and command[0] > 0.0 and command[2] < 0.0  # away, to the right
+    steps = round(cfg.horizon / 0.1)
+    path = predict(ROBOT, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), np.array([command]), steps, 0.1)
+    assert (np.hypot(path[0, :, 0] - 0.3, path[0, :, 1] - 0.71) - 0.45).min() >= cfg.margin
+    # With the scan closing every way aside, it halts after all.
+    wall = np.array([[x, y] for x in np.linspace(-1, 1, 41) for y in (-0.3, 0.3)])
+    command, did = monitor(
+        (0.6, 0.0, 0.0), person, still, velocity=(0.0, 0.0, 0.0), scan=wall, cfg=cfg
+    )
+    assert command[0] == 0.0 and did == "slowed"
+
+
+def test_stand_last_turns_a_creeping_robot_aside_at_the_slowest_turn_speed():
+    person, still = [[0.3, 0.71]], [[0.0, 0.0]]
+    # The policy creeps (0.08 m/s): the monitor that halts first halts it; with stand_last it
+    # turns aside at the slowest turn speed that keeps the margin (0.25 * v_max), away from
+    # the person.
+    creep = (0.077, 0.0, 0.38)
+    halting = ShieldConfig(enabled=True, stand_last=False)
+    assert monitor(creep, person, still, velocity=(0.0, 0.0, 0.0), cfg=halting) == (
+        (0.0, 0.0, 0.38),
+        "slowed",
+    )
+    command, did = monitor(creep, person, still, velocity=(0.0, 0.0, 0.0))
+    assert did == "turned" and command[0] == pytest.approx(0.25 * ROBOT.v_max)
+    assert command[2] < 0.0

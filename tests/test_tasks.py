@@ -295,6 +295,31 @@ def test_follow_lead_puts_the_target_behind_where_the_vip_will_be() -> None:
     assert math.dist(still.target, env.target) > 0.2  # the lead moved it on
 
 
+def test_follow_catchup_pulls_the_target_toward_a_vip_the_robot_lags() -> None:
+    options = {"start": [2.0, 2.5, 0.0], "mission": {"task": "follow", "vip": 3}}
+    targets = {}
+    for gain in (0.0, 1.0, 10.0):
+        env = make_env(task={"follow_lead": 0.0, "follow_catchup": gain})
+        env.reset(seed=0, options={**options, "pedestrians": [FOLLOW_VIP]})
+        targets[gain] = env.target
+    # 2 m behind the VIP at [4, 2.5]: 0.9 m past follow_distance (1.1 m).
+    np.testing.assert_allclose(targets[0.0], [4.0 - 1.1, 2.5])
+    np.testing.assert_allclose(targets[1.0], [4.0 - (1.1 - 0.9), 2.5])
+    np.testing.assert_allclose(targets[10.0], [4.0, 2.5])  # at most onto the VIP
+    # With the lead, g^t comes no nearer the led point than the lead: onto the VIP at most.
+    led = make_env(task={"follow_lead": 1.0, "follow_catchup": 10.0})
+    led.reset(seed=0, options={**options, "pedestrians": [FOLLOW_VIP]})
+    for _ in range(5):  # the VIP gets going
+        led.step(STILL)
+    slot = led.crowd.index_of(3)
+    assert np.hypot(*led.crowd.velocities[slot]) > 0.1
+    assert math.dist(led.target, led.crowd.positions[slot]) < 0.05
+    # Within follow_distance the gain changes nothing.
+    near = make_env(task={"follow_lead": 0.0, "follow_catchup": 3.0})
+    near.reset(seed=0, options={**options, "start": [3.2, 2.5, 0.0], "pedestrians": [FOLLOW_VIP]})
+    np.testing.assert_allclose(near.target, [4.0 - 1.1, 2.5])
+
+
 def test_follow_holds_band_and_completes_when_vip_arrives() -> None:
     env = follow_env()
     lo, hi = env.config.task.follow_band

@@ -72,6 +72,8 @@ task:
   via_reach: 0.25          # m at which g^t moves on (or the closest approach within via_radius)
   follow_band: [0.8, 1.5]  # m behind the VIP
   follow_distance: 1.1
+  follow_lead: 1.0         # s: g^t behind where the VIP will be this far ahead
+  follow_catchup: 0.0      # g^t closer to the VIP by this many times the lag past follow_distance
   follow_success_fraction: 0.6
   vip_arrival: 0.6
   guide_near: 1.2
@@ -118,3 +120,4 @@ shield:                    # the people monitor between policy and base (lim2n/e
   scales: [1.0, 0.75, 0.5, 0.25, 0.0]   # slowed speeds tried, fractions of the command's
   turns: [0.0, 0.5, -0.5, 1.0, -1.0]    # turns aside tried, fractions of robot.w_max
   reverse: 0.0             # m/s a step aside may back up at (0: never; needs a 360 deg scan)
+  stand_last: true         # halt only where no turn aside keeps the margin (false: halt first)

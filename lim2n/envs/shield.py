@@ -16,6 +16,10 @@ tracked person goes at constant velocity, and keeps:
 3. else the candidate with the largest smallest gap to people among those clear of the scan
    (so a person closing from behind does not freeze the robot in their way).
 
+With ``stand_last`` (the default) a halt the monitor would make (the policy's command slowed
+to 0) moves from 1. to after the turns aside of 2.: the robot steps round a person who stands
+still for it rather than waiting for them for ever.
+
 With ``reverse`` above 0 the steps aside include backing away at up to ``reverse`` m/s on
 each of ``turns`` (a base that reverses, a scanner that sees behind): the policy itself
 still drives as ``robot.v_min`` says, so only the monitor ever backs the robot up, and it
@@ -67,6 +71,15 @@ class ShieldConfig:
     reverse: float = num(0.0, ge=0, le=10.0, unit="m/s")
     """Top speed in m/s at which a step aside may back the robot away (0: never; it needs
     a base that reverses and a 360-degree scan, which the env checks)."""
+    stand_last: bool = True
+    """Halt the robot only where no step aside keeps the margin: the order is the policy's
+    command slowed but moving, then a turn aside (at one of ``scales`` times ``v_max``, so
+    it may be faster than a creeping policy asked), then a halt, then (with ``reverse``) a
+    step back. False (the monitor before issue 20's
+    session 6): the policy's command slowed down to a halt comes before any turn aside, and
+    a halt beside a person who waits for the robot (a guided VIP stands while the robot is
+    near) is kept for ever. Tuned on the evaluation homes (docs/training.md, "The people
+    monitor"). A run config written before it has no such key and loads with this default."""
 
     def __post_init__(self) -> None:
         validate(self, "shield", recursive=False)
@@ -231,8 +244,10 @@ def shield_command(
     dy = path[:, :, None, 1] - people[None, :, :, 1]
     person_gap = (np.hypot(dx, dy) - reach).min(axis=(1, 2))  # (c,)
     clear = person_gap >= cfg.margin
-    if clear[:mine].any():
-        return _pick(cands, int(np.flatnonzero(clear[:mine])[0]), mine, scale)
+    # With stand_last a halt the monitor would make (scale 0) waits for the turns aside.
+    first = clear[:mine] & ((scale[:mine] > 0.0) | (not cfg.stand_last))
+    if first.any():
+        return _pick(cands, int(np.flatnonzero(first)[0]), mine, scale)
     # Only a turn aside can keep the margin: check those against the scan.
     wall_ok = np.ones(len(cands), dtype=bool)
     pts = np.asarray(scan_xy, np.float64).reshape(-1, 2)
@@ -245,6 +260,11 @@ def shield_command(
     # Backing up is the last resort: behind the robot the policy has no say.
     if (scale[safe] >= 0.0).any():
         safe = safe[scale[safe] >= 0.0]
+    if cfg.stand_last and (scale[safe] > 0.0).any():
+        # A turn aside instead of a halt, at 0.25 v_max or more even where the policy asked
+        # for less: a robot halted beside a walker who does not give way is walked into.
+        # (Capping the turn at the policy's speed measured worse on the evaluation homes.)
+        safe = safe[scale[safe] > 0.0]
     if len(safe):
         off = np.abs(cands[safe, 0] - own[0]) / robot.v_max
         off += np.abs(cands[safe, 2] - own[2]) / robot.w_max

@@ -53,6 +53,14 @@ class TaskConfig:
     walking VIP instead of lagging out of the band. 0: behind where the VIP is, the g^t of
     before. In unseen generated homes 1 s took following from 6% to 26% success
     (docs/training.md, "What holds the runs back, measured")."""
+    follow_catchup: float = num(0.0, ge=0, le=10.0)
+    """While the robot is farther from the VIP than ``follow_distance``, g^t moves this many
+    times the excess closer to the VIP (to where ``follow_lead`` aims, never past the VIP
+    itself): a robot that slows as it nears g^t then drives on at speed until it is back at
+    the distance, instead of settling at the band's far end. 0: g^t stays
+    ``follow_distance`` behind. Measured on the
+    evaluation homes it helps alone with the VIP and not among walkers who do not give way
+    (docs/training.md, "Catching up with the VIP"), so it is off by default."""
     follow_success_fraction: float = num(0.6, gt=0, le=1.0)
     """Share of steps in the band a following episode needs to succeed."""
     vip_arrival: float = num(0.6, gt=0, le=10.0, unit="m")
@@ -221,16 +229,23 @@ class Following(TaskMode):
     def target(self) -> FloatArray:
         vip = self.vip_position()
         lead = self.config.follow_lead
+        led = 0.0  # how far ahead of the VIP g^t is aimed behind
         if lead > 0.0 and self.vip_slot >= 0:
             ahead = lead * np.asarray(self.env.crowd.velocities[self.vip_slot], np.float64)
             size = float(np.hypot(*ahead))
             cap = self.config.follow_distance
+            led = min(size, cap)
             vip = vip + (ahead if size <= cap else ahead * (cap / size))
         away = self.env.robot.position - vip
         d = float(np.hypot(*away))
         if d < 1e-9:
             return vip
-        return np.asarray(vip + away / d * self.config.follow_distance, dtype=np.float64)
+        behind = self.config.follow_distance
+        lag = self.vip_distance() - behind
+        if lag > 0.0 and self.config.follow_catchup > 0.0:
+            # No nearer the led point than the lead: g^t stays behind the VIP itself.
+            behind = max(led, behind - self.config.follow_catchup * lag)
+        return np.asarray(vip + away / d * behind, dtype=np.float64)
 
     def update(self) -> None:
         self.steps += 1

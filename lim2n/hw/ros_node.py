@@ -142,6 +142,10 @@ class NodeParams:
     forward step keeps clear of a person (``shield.reverse``; on Benchmark v2's Crowd, 0.6
     m/s took collisions with people from 18% to 11%). Needs a base that reverses and a
     scanner that sees behind; the safety stop refuses backing up blind."""
+    people_monitor_stand_last: bool = True
+    """The people monitor halts the robot only where no turn aside keeps clear of a person
+    (``shield.stand_last``, the default); false: it halts first, as before issue 20's
+    session 6, and a robot halted beside a person who waits for it stays halted."""
 
     def __post_init__(self) -> None:
         validate(self, "ros parameter")
@@ -183,8 +187,10 @@ class NodeParams:
         }
         shield: ShieldConfig | None = ShieldConfig(enabled=False)
         if self.people_monitor:
-            back = self.people_monitor_reverse
-            shield = ShieldConfig(enabled=True, reverse=back) if back > 0 else None
+            back, last = self.people_monitor_reverse, self.people_monitor_stand_last
+            # Either set away from its default: these settings, not the model's run config's.
+            own = back > 0 or not last
+            shield = ShieldConfig(enabled=True, reverse=back, stand_last=last) if own else None
         return ControllerConfig(**shared, persons_frame=frame, shield=shield)
 
     def build_controller(

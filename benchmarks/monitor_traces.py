@@ -1,0 +1,150 @@
+"""Traces of one task on the evaluation homes: how each episode ended and what the monitor did.
+
+Run: ``python benchmarks/monitor_traces.py [MODEL] --task guide [--episodes 50] [--set
+KEY=VALUE ...]``. The episodes are those of ``benchmarks/score_checkpoints.py --homes-from
+1000000 --seed 100000`` (generated homes of the periodic evaluation, the walkers and clutter
+of ``configs/sac_general.yaml``, the people monitor on), so a tuning run and its traces see
+the same episodes; the benchmark's maps are not used. Printed per episode: the outcome
+(success, people, wall, timeout, failed), what the monitor did in each of the last 30 steps
+(``-`` let through, ``s`` slowed, ``t`` turned, ``b`` backed), and for following the share of
+steps the robot was farther from the VIP than the band (``far``) or nearer (``near``); then
+the tallies, with the wall collisions that came within 15 steps of the monitor acting.
+
+``--benchmark SCENARIO MAP TEST --seed K`` instead traces one episode of Benchmark v2 as
+``evaluate.py`` runs it for ``lim2n`` (what the parser makes of the test, the monitor on
+unless ``--set shield.enabled=false``), every ``--every`` steps: the robot's pose and speed,
+the VIP's position and distance, g^t, the action and what the monitor did. For reading a
+failure after a benchmark run, not for choosing settings.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import Counter
+
+import gymnasium as gym
+import numpy as np
+
+import lim2n  # noqa: F401  (registers the envs)
+from lim2n.bench.runner import policy_view
+from lim2n.config import apply_settings, deep_update
+from lim2n.envs.config import EnvConfig
+from lim2n.policies.registry import PolicyRef
+from lim2n.policies.sac import TrainConfig, run_env_config
+
+SHARES = {"goto": (0.0, 0.0), "follow": (1.0, 0.0), "guide": (0.0, 1.0)}
+
+
+def outcome(info: dict, truncated: bool) -> str:
+    """How an episode ended, in one word."""
+    if info["is_success"]:
+        return "success"
+    if info.get("collision_pedestrian"):
+        return "people"
+    if info.get("collision"):
+        return "wall"
+    return "timeout" if truncated else "failed"
+
+
+def benchmark_trace(
+    model: str,
+    scenario: str,
+    map_name: str,
+    test_id: str,
+    seed: int,
+    settings: list[str],
+    every: int,
+) -> None:
+    """Step by step, one episode of a Benchmark v2 test driven by ``lim2n``."""
+    from dataclasses import replace
+
+    from lim2n.bench.runner import told_options
+    from lim2n.envs.scenarios import Scenario
+
+    sc = Scenario.load(scenario, map_name)
+    test = sc.test(test_id)
+    options = told_options("lim2n", test, sc.map, "parsed", "rules")
+    trained = run_env_config(model)
+    env_cfg = EnvConfig() if trained is None else policy_view(trained)
+    env = gym.make(
+        "lim2n/Benchmark-v0",
+        scenario=scenario,
+        test=test.id,
+        map=sc.map,
+        config=replace(env_cfg, max_steps=900),  # as evaluate.py runs it
+        settings=("shield.enabled=true", *settings),
+    )
+    act = PolicyRef(model).make(env)
+    obs, info = env.reset(seed=seed, options=options)
+    u = env.unwrapped
+    k = 0
+    while True:
+        action = act(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        if k % every == 0 or terminated or truncated:
+            x, y, theta = u.robot.pose
+            vip = u.task.vip_position()
+            tx, ty = u.task.target
+            print(
+                f"{k:4d} robot ({x:5.2f}, {y:5.2f}, {theta:+5.2f}) v {u.robot.v:4.2f}  "
+                f"vip ({vip[0]:5.2f}, {vip[1]:5.2f}) d {info['vip_distance']:4.2f}  "
+                f"g^t ({tx:5.2f}, {ty:5.2f})  action [{', '.join(f'{a:+.2f}' for a in action)}]  "
+                f"{info.get('shield') or '-'}",
+                flush=True,
+            )
+        k += 1
+        if terminated or truncated:
+            break
+    band = info.get("follow_band_fraction", 0.0)
+    print(outcome(info, truncated) + (f" (in the band {band:.0%} of the time)" if band else ""))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("model", nargs="?", default="models/sac_lim2n.zip")
+    parser.add_argument("--task", choices=list(SHARES), default="guide")
+    parser.add_argument("--episodes", type=int, default=50)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--benchmark", nargs=3, metavar=("SCENARIO", "MAP", "TEST"))
+    parser.add_argument("--seed", type=int, default=0, help="with --benchmark")
+    parser.add_argument("--every", type=int, default=10, help="with --benchmark: steps a line")
+    args = parser.parse_args()
+    if args.benchmark:
+        benchmark_trace(args.model, *args.benchmark, args.seed, args.set, max(1, args.every))
+        return
+    base = apply_settings(
+        TrainConfig.load("configs/sac_general.yaml").env, ["shield.enabled=true", *args.set]
+    )
+    follow, guide = SHARES[args.task]
+    changes = {
+        "world": {"generated_share": 1.0, "generated_seeds": [1_000_000, 1_001_000]},
+        "task": {"follow_share": follow, "guide_share": guide},
+    }
+    trained = policy_view(run_env_config(args.model) or EnvConfig(), base)
+    env = gym.make("lim2n/Nav-v0", config=EnvConfig.load(deep_update(trained.to_dict(), changes)))
+    act = PolicyRef(args.model).make(env)
+    lo, hi = env.unwrapped.config.task.follow_band
+    tally: Counter[str] = Counter()
+    for k in range(args.episodes):
+        obs, info = env.reset(seed=100_000 + k)
+        did, gaps = [], []
+        while True:
+            obs, _, terminated, truncated, info = env.step(act(obs))
+            did.append((info.get("shield") or "-")[0])
+            gaps.append(info["vip_distance"])
+            if terminated or truncated:
+                break
+        end = outcome(info, truncated)
+        tally[end] += 1
+        if end == "wall":
+            tally["wall within 15 steps of the monitor acting"] += any(d != "-" for d in did[-15:])
+        line = f"{k:3d} {end:8s} {''.join(did[-30:]):30s}"
+        if args.task == "follow":
+            d = np.asarray(gaps)
+            line += f"  far {np.mean(d > hi):.2f} near {np.mean(d < lo):.2f}"
+        print(line, flush=True)
+    print(", ".join(f"{key}: {n}" for key, n in tally.items()))
+
+
+if __name__ == "__main__":
+    main()
