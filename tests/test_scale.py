@@ -146,12 +146,19 @@ def cluster() -> Any:
         f"--ray-client-server-port={client}", "--num-cpus=2", "--include-dashboard=false",
         "--disable-usage-stats",
     ]  # fmt: skip
-    subprocess.run(start, check=True, capture_output=True, timeout=180)
+    # The cluster's processes get a plain environment, not this test process's: with the
+    # environment of a whole test run (what earlier tests set) the Ray Client server's
+    # per-client process exited at start in two full runs, never in a run of this file.
+    keep = ("PATH", "HOME", "TMPDIR", "LANG", "LC_ALL", "USER", "VIRTUAL_ENV")
+    plain = {k: os.environ[k] for k in keep if k in os.environ}
+    subprocess.run(start, check=True, capture_output=True, timeout=180, env=plain)
     CLIENT[:] = [f"ray://127.0.0.1:{client}"]
     try:
         yield f"127.0.0.1:{port}"
     finally:
-        subprocess.run([str(ray_cli), "stop", "--force"], capture_output=True, timeout=180)
+        subprocess.run(
+            [str(ray_cli), "stop", "--force"], capture_output=True, timeout=180, env=plain
+        )
 
 
 def test_a_cluster_gives_the_local_summary_and_resumes(
