@@ -24,15 +24,14 @@ from collections import Counter
 
 import gymnasium as gym
 import numpy as np
+from score_checkpoints import TASKS, task_env  # beside this script: the same episodes
 
 import lim2n  # noqa: F401  (registers the envs)
 from lim2n.bench.runner import policy_view
-from lim2n.config import apply_settings, deep_update
+from lim2n.config import apply_settings
 from lim2n.envs.config import EnvConfig
 from lim2n.policies.registry import PolicyRef
 from lim2n.policies.sac import TrainConfig, run_env_config
-
-SHARES = {"goto": (0.0, 0.0), "follow": (1.0, 0.0), "guide": (0.0, 1.0)}
 
 
 def outcome(info: dict, truncated: bool) -> str:
@@ -56,25 +55,16 @@ def benchmark_trace(
     every: int,
 ) -> None:
     """Step by step, one episode of a Benchmark v2 test driven by ``lim2n``."""
-    from dataclasses import replace
-
-    from lim2n.bench.runner import told_options
+    from lim2n.bench.runner import _episode_env, method_policy, told_options
     from lim2n.envs.scenarios import Scenario
 
     sc = Scenario.load(scenario, map_name)
     test = sc.test(test_id)
     options = told_options("lim2n", test, sc.map, "parsed", "rules")
-    trained = run_env_config(model)
-    env_cfg = EnvConfig() if trained is None else policy_view(trained)
-    env = gym.make(
-        "lim2n/Benchmark-v0",
-        scenario=scenario,
-        test=test.id,
-        map=sc.map,
-        config=replace(env_cfg, max_steps=900),  # as evaluate.py runs it
-        settings=("shield.enabled=true", *settings),
-    )
-    act = PolicyRef(model).make(env)
+    # The env and driver exactly as a benchmark worker builds them for this test.
+    job = {"scenario": scenario, "map": sc.map, "test": test.id, "method": "lim2n",
+           "model": model, "env": ["shield.enabled=true", *settings]}  # fmt: skip
+    env, act = _episode_env(job, method_policy("lim2n", model))
     obs, info = env.reset(seed=seed, options=options)
     u = env.unwrapped
     k = 0
@@ -102,7 +92,7 @@ def benchmark_trace(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("model", nargs="?", default="models/sac_lim2n.zip")
-    parser.add_argument("--task", choices=list(SHARES), default="guide")
+    parser.add_argument("--task", choices=[t for t in TASKS if t != "mix"], default="guide")
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--benchmark", nargs=3, metavar=("SCENARIO", "MAP", "TEST"))
@@ -115,13 +105,8 @@ def main() -> None:
     base = apply_settings(
         TrainConfig.load("configs/sac_general.yaml").env, ["shield.enabled=true", *args.set]
     )
-    follow, guide = SHARES[args.task]
-    changes = {
-        "world": {"generated_share": 1.0, "generated_seeds": [1_000_000, 1_001_000]},
-        "task": {"follow_share": follow, "guide_share": guide},
-    }
     trained = policy_view(run_env_config(args.model) or EnvConfig(), base)
-    env = gym.make("lim2n/Nav-v0", config=EnvConfig.load(deep_update(trained.to_dict(), changes)))
+    env = gym.make("lim2n/Nav-v0", config=task_env(trained, args.task, 1_000_000))
     act = PolicyRef(args.model).make(env)
     lo, hi = env.unwrapped.config.task.follow_band
     tally: Counter[str] = Counter()

@@ -39,6 +39,18 @@ TASKS: dict[str, dict[str, float] | None] = {
 }
 
 
+def task_env(trained: EnvConfig, task: str, homes_from: int) -> EnvConfig:
+    """The episodes of ``task`` (``mix``: the config's shares) in generated homes of seeds
+    ``homes_from``.., for a policy whose view of ``base`` is ``trained``."""
+    shares = TASKS[task]
+    changes: dict[str, Any] = {
+        "world": {"generated_share": 1.0, "generated_seeds": [homes_from, homes_from + 1000]}
+    }
+    if shares is not None:
+        changes["task"] = shares
+    return EnvConfig.load(deep_update(trained.to_dict(), changes))
+
+
 def score(
     checkpoint: str,
     episodes: int,
@@ -52,13 +64,7 @@ def score(
     trained = policy_view(run_env_config(checkpoint) or EnvConfig(), base)
     out: dict[str, Any] = {}
     for task in tasks:
-        shares = TASKS[task]
-        changes: dict[str, Any] = {
-            "world": {"generated_share": 1.0, "generated_seeds": [homes_from, homes_from + 1000]}
-        }
-        if shares is not None:
-            changes["task"] = shares
-        env = EnvConfig.load(deep_update(trained.to_dict(), changes))
+        env = task_env(trained, task, homes_from)
         result = evaluate(checkpoint, env, episodes=episodes, seed=seed)
         result.pop("runs")
         out[task] = result
