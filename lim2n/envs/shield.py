@@ -41,7 +41,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -80,6 +80,20 @@ class ShieldConfig:
     a halt beside a person who waits for the robot (a guided VIP stands while the robot is
     near) is kept for ever. Tuned on the evaluation homes (docs/training.md, "The people
     monitor"). A run config written before it has no such key and loads with this default."""
+    spin: bool = False
+    """Among the steps aside, turning on the spot (speed 0) at each of ``turns``: a robot
+    that faces a person at arm's length can only turn away before it drives away."""
+    fallback: Literal["gap", "time"] = "gap"
+    """What the monitor drives where no plan keeps ``margin`` (3. in the module's doc):
+    ``gap``, the plan with the largest smallest predicted gap; ``time``, the plan whose
+    predicted contact comes latest (none best), and between those the one that keeps most of
+    the margin over the horizon. Inside the margin already, every plan's smallest gap is
+    about today's, so ``gap`` keeps the robot where it is; ``time`` steps out of it."""
+    then: tuple[float, ...] = ()
+    """Speed scales of ``v_max`` of the follow-ups a step aside may change to half way
+    through the horizon (each on a full turn either way and straight; with ``reverse``, a
+    step back too): a step aside keeps the margins when held, or when held for half the
+    horizon and followed by one of these. Empty: held for the whole horizon."""
 
     def __post_init__(self) -> None:
         validate(self, "shield", recursive=False)
@@ -100,8 +114,20 @@ class ShieldConfig:
                 f"shield.turns: give fractions of robot.w_max in [-1, 1], e.g. [0.5, -0.5]; "
                 f"got {list(self.turns)}"
             )
+        if self.fallback not in ("gap", "time"):
+            raise ConfigError(
+                f"shield.fallback: 'gap' or 'time' (what to drive where no plan keeps the "
+                f"margin); got {self.fallback!r}"
+            )
+        then = _numbers("shield.then", self.then, "[0.0, 1.0]")
+        if any(not 0.0 <= v <= 1.0 for v in then):
+            raise ConfigError(
+                f"shield.then: give speed scales of robot.v_max in [0, 1], e.g. [0.0, 1.0]; "
+                f"got {list(self.then)}"
+            )
         object.__setattr__(self, "scales", scales)
         object.__setattr__(self, "turns", turns)
+        object.__setattr__(self, "then", then)
 
 
 def reverse_problem(cfg: ShieldConfig, robot: RobotConfig, fov: float) -> str:
@@ -147,6 +173,10 @@ def candidates(
     rows = [(s * vx, s * vy, w) for s in cfg.scales]
     rows += [(s * robot.v_max, 0.0, t * robot.w_max) for t in cfg.turns for s in moving]
     scales = list(cfg.scales) + [s for _ in cfg.turns for s in moving]
+    if cfg.spin:
+        spins = [t for t in cfg.turns if t != 0.0]
+        rows += [(0.0, 0.0, t * robot.w_max) for t in spins]
+        scales += [0.0] * len(spins)
     if cfg.reverse > 0.0:
         back = [(t * robot.w_max, s) for t in (cfg.turns or (0.0,)) for s in moving]
         rows += [(-s * cfg.reverse, 0.0, w_t) for w_t, s in back]
@@ -162,10 +192,13 @@ def predict(
     steps: int,
     dt: float,
 ) -> FloatArray:
-    """Predicted positions (c, steps, 2) under each command row ``(vx, vy, w)``, from
-    ``pose`` and body-frame ``velocity``, limited by ``robot.a_max`` (on the planar velocity
-    vector, as the holonomic base does; for a unicycle it is the limit on v) and
-    ``robot.alpha_max``, as the base is."""
+    """Predicted positions (c, steps, 2) under each command row ``(vx, vy, w)`` (or, with
+    ``commands`` of shape (c, steps, 3), each row's command at each step), from ``pose`` and
+    body-frame ``velocity``, limited by ``robot.a_max`` (on the planar velocity vector, as
+    the holonomic base does; for a unicycle it is the limit on v) and ``robot.alpha_max``,
+    as the base is."""
+    commands = np.asarray(commands, np.float64)
+    per_step = commands.ndim == 3
     n = len(commands)
     x = np.full(n, float(pose[0]))
     y = np.full(n, float(pose[1]))
@@ -176,11 +209,12 @@ def predict(
     dv, dw = robot.a_max * dt, robot.alpha_max * dt
     out = np.empty((n, steps, 2))
     for k in range(steps):
-        ex, ey = commands[:, 0] - vx, commands[:, 1] - vy
+        now = commands[:, k] if per_step else commands
+        ex, ey = now[:, 0] - vx, now[:, 1] - vy
         change = np.hypot(ex, ey)
         cut = np.where(change > dv, dv / np.maximum(change, 1e-12), 1.0)
         vx, vy = vx + ex * cut, vy + ey * cut
-        w = np.minimum(w + dw, np.maximum(w - dw, commands[:, 2]))
+        w = np.minimum(w + dw, np.maximum(w - dw, now[:, 2]))
         mid = th + 0.5 * w * dt
         c, s = np.cos(mid), np.sin(mid)
         x = x + (vx * c - vy * s) * dt
@@ -237,26 +271,39 @@ def shield_command(
     cands, scale = candidates(cfg, robot, own)
     mine = len(cfg.scales)  # the first rows: the policy's turn rate
     steps = max(1, math.ceil(cfg.horizon / dt - 1e-9))
-    path = predict(robot, pose, velocity, cands, steps, dt)  # (c, k, 2)
     t = dt * np.arange(1, steps + 1)
     people = people_xy[None] + t[:, None, None] * people_v[None]  # (k, n, 2)
-    dx = path[:, :, None, 0] - people[None, :, :, 0]
-    dy = path[:, :, None, 1] - people[None, :, :, 1]
-    person_gap = (np.hypot(dx, dy) - reach).min(axis=(1, 2))  # (c,)
-    clear = person_gap >= cfg.margin
+    path = predict(robot, pose, velocity, cands, steps, dt)  # (c, k, 2)
+    gaps = _person_gaps(path, people, reach)  # (c, k): the nearest body at each step
+    clear = gaps.min(axis=1) >= cfg.margin
     # With stand_last a halt the monitor would make (scale 0) waits for the turns aside.
     first = clear[:mine] & ((scale[:mine] > 0.0) | (not cfg.stand_last))
     if first.any():
         return _pick(cands, int(np.flatnonzero(first)[0]), mine, scale)
-    # Only a turn aside can keep the margin: check those against the scan.
-    wall_ok = np.ones(len(cands), dtype=bool)
+    # Only a step aside can keep the margin. Each is a plan held over the horizon, or (with
+    # ``then``) held for half of it and then changed to a follow-up: the robot re-plans each
+    # step, so a turn that only a later change makes safe is safe (a unicycle must turn
+    # away from a person before it can drive away).
+    owner = np.arange(len(cands))
+    if cfg.then and len(cands) > mine:
+        later = _follow_ups(cfg, robot)
+        switch = max(1, steps // 2)
+        aside = len(cands) - mine
+        plan = np.empty((aside, len(later), steps, 3))
+        plan[:, :, :switch] = cands[mine:, None, None, :]
+        plan[:, :, switch:] = later[None, :, None, :]
+        two = predict(robot, pose, velocity, plan.reshape(-1, steps, 3), steps, dt)
+        path = np.concatenate([path, two])
+        gaps = np.concatenate([gaps, _person_gaps(two, people, reach)])
+        owner = np.concatenate([owner, np.repeat(np.arange(mine, len(cands)), len(later))])
+    # The policy answers for the walls on its own turn rate; a step aside keeps wall_margin.
+    wall_ok = np.ones(len(path), dtype=bool)
     pts = np.asarray(scan_xy, np.float64).reshape(-1, 2)
-    if len(cands) > mine and len(pts):
-        aside = path[mine:].reshape(-1, 2)
-        near = np.hypot(aside[:, None, 0] - pts[None, :, 0], aside[:, None, 1] - pts[None, :, 1])
-        wall_gap = near.min(axis=1).reshape(len(cands) - mine, steps).min(axis=1) - robot.radius
-        wall_ok[mine:] = wall_gap >= cfg.wall_margin
-    safe = np.flatnonzero(clear & wall_ok)
+    mover = owner >= mine
+    if len(pts) and mover.any():
+        wall_ok[mover] = _wall_gaps(path[mover], pts) - robot.radius >= cfg.wall_margin
+    row_safe = wall_ok & (gaps.min(axis=1) >= cfg.margin)
+    safe = np.unique(owner[row_safe])
     # Backing up is the last resort: behind the robot the policy has no say.
     if (scale[safe] >= 0.0).any():
         safe = safe[scale[safe] >= 0.0]
@@ -278,8 +325,48 @@ def shield_command(
         index = int(safe[np.argmin(off)])
     else:
         pool = np.flatnonzero(wall_ok)
-        index = int(pool[np.argmax(person_gap[pool])])
+        if cfg.fallback == "gap":
+            best = pool[np.argmax(gaps[pool].min(axis=1))]
+        else:
+            best = pool[_latest_contact(gaps[pool], cfg.margin)]
+        index = int(owner[best])
     return _pick(cands, index, mine, scale)
+
+
+def _person_gaps(path: FloatArray, people: FloatArray, reach: FloatArray) -> FloatArray:
+    """Body-to-body gap (c, k) from each predicted robot position of ``path`` (c, k, 2) to
+    the nearest of ``people`` (k, n, 2) at that step, whose bodies reach ``reach`` (n,)."""
+    dx = path[:, :, None, 0] - people[None, :, :, 0]
+    dy = path[:, :, None, 1] - people[None, :, :, 1]
+    return np.asarray((np.hypot(dx, dy) - reach).min(axis=2))
+
+
+def _wall_gaps(path: FloatArray, pts: FloatArray) -> FloatArray:
+    """Smallest distance (c,) from each path of ``path`` (c, k, 2) to the points ``pts``."""
+    flat = path.reshape(-1, 2)
+    near = np.hypot(flat[:, None, 0] - pts[None, :, 0], flat[:, None, 1] - pts[None, :, 1])
+    return np.asarray(near.min(axis=1).reshape(path.shape[0], -1).min(axis=1))
+
+
+def _follow_ups(cfg: ShieldConfig, robot: RobotConfig) -> FloatArray:
+    """The commands ``cfg.then`` names, rows ``(vx, 0, w)``: each of ``cfg.then``'s speed
+    scales of ``v_max`` (and of ``-cfg.reverse`` with backing up) on a full turn either way
+    and straight."""
+    rows = [(s * robot.v_max, 0.0, t * robot.w_max) for s in cfg.then for t in (-1.0, 0.0, 1.0)]
+    if cfg.reverse > 0.0:
+        rows += [(-cfg.reverse, 0.0, t * robot.w_max) for t in (-1.0, 0.0, 1.0)]
+    return np.array(rows, dtype=np.float64)
+
+
+def _latest_contact(gaps: FloatArray, margin: float) -> int:
+    """The row of ``gaps`` (plans, steps: the predicted gap to the nearest person) whose
+    first predicted contact (gap below 0) comes latest, none best; between equals the one
+    that keeps most of ``margin``, summed over the steps (it steps out of the margin
+    soonest)."""
+    touch = gaps < 0.0
+    first = np.where(touch.any(axis=1), np.argmax(touch, axis=1), gaps.shape[1])
+    kept = np.minimum(gaps, margin).sum(axis=1)
+    return int(np.lexsort((-kept, -first))[0])
 
 
 def _pick(
