@@ -6,65 +6,64 @@ Crowd, and V (optional) a Static run of the following and guiding tests that rep
 for them (a run with the people monitor on, where S ran without it). The unseen maps are
 every map but ``apartment`` (the one the policy trained on); their rates are pooled by
 episode count. Prints a markdown table: each target, the figure, met or short by how much.
+A missing or unreadable summary, or one without the scenario, is named; exit status 2.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
-TRAINED_ON = "apartment"
+from seeds_benchmark import figures  # beside this script: the same pooling of the unseen maps
 
 
-def pooled(cells: list[dict[str, Any]], key: str) -> float:
-    """The rate ``key`` over ``cells`` (summaries with ``episodes``), weighted by episodes."""
-    n = sum(c["episodes"] for c in cells)
-    return sum(c[key] * c["episodes"] for c in cells) / n
-
-
-def rows(static: dict, people: dict, vip: dict | None, method: str) -> list[tuple]:
-    """(target, figure, goal, at least?) for each of issue 20's targets."""
-    unseen = [m for m in static["per_map"] if m != TRAINED_ON]
-    cells = [static["per_map"][m]["static"][method] for m in unseen]
-    out: list[tuple] = [
-        ("unseen maps, Static: success", pooled(cells, "success_rate"), 0.90, True),
-        ("unseen maps, Static: collisions", pooled(cells, "collision"), 0.05, False),
-    ]
-    for key in ("alpha", "beta", "gamma"):
-        out.append((f"unseen maps, Static: {key}", pooled(cells, key), 0.05, False))
+def rows(
+    static: dict[str, Any], people: dict[str, Any], vip: dict[str, Any] | None, method: str
+) -> list[tuple[str, float, float, bool]]:
+    """(target, figure, goal, whether the figure must be at least the goal) for each of
+    issue 20's targets."""
+    s = figures(static, "static", method)
+    out = [("unseen maps, Static: success", s["unseen success"], 0.90, True)]
+    out.append(("unseen maps, Static: collisions", s["unseen collisions"], 0.05, False))
+    out += [(f"unseen maps, Static: {k}", s[k], 0.05, False) for k in ("alpha", "beta", "gamma")]
     for scenario in ("pedestrian", "crowd"):
-        s = people[scenario][method]
-        name = scenario.capitalize()
-        out.append((f"{name}: success", s["success_rate"], 0.85, True))
-        out.append((f"{name}: collisions with people", s["collision_pedestrian"], 0.05, False))
-    for test in ("follow", "guide"):
-        verb = "following" if test == "follow" else "guiding"
-        source = vip if vip is not None else static
-        tests = [("Static", source["static"][method]["per_test"][test])]
-        tests += [
-            (sc.capitalize(), people[sc][method]["per_test"][test])
-            for sc in ("pedestrian", "crowd")
-        ]
-        for name, s in tests:
-            out.append((f"{verb}, {name}", s["success_rate"], 0.90, True))
+        cell = people[scenario][method]
+        out.append((f"{scenario.capitalize()}: success", cell["success_rate"], 0.85, True))
+        out.append(
+            (f"{scenario.capitalize()}: collisions with people", cell["collision_pedestrian"],
+             0.05, False)
+        )  # fmt: skip
+    by = {"Static": figures(vip or static, "static", method)}
+    by |= {sc.capitalize(): figures(people, sc, method) for sc in ("pedestrian", "crowd")}
+    for test, verb in (("follow", "following"), ("guide", "guiding")):
+        out += [(f"{verb}, {name}", f[test], 0.90, True) for name, f in by.items()]
     return out
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--static", type=Path, required=True)
     parser.add_argument("--people", type=Path, required=True)
     parser.add_argument("--vip", type=Path)
     parser.add_argument("--method", default="lim2n")
-    args = parser.parse_args()
-
-    def load(path: Path) -> dict:
-        return json.loads(path.read_text())
-
-    vip = load(args.vip) if args.vip else None
-    table = rows(load(args.static), load(args.people), vip, args.method)
+    args = parser.parse_args(argv)
+    try:
+        static, people = (json.loads(p.read_text()) for p in (args.static, args.people))
+        vip = json.loads(args.vip.read_text()) if args.vip else None
+        table = rows(static, people, vip, args.method)
+    except (OSError, ValueError) as e:
+        print(f"targets: cannot read a summary: {e}", file=sys.stderr)
+        return 2
+    except KeyError as e:
+        print(
+            f"targets: a summary lacks {e}: give --static a run with the Static scenario, "
+            f"--people one with Pedestrian and Crowd, each with --method {args.method!r}",
+            file=sys.stderr,
+        )
+        return 2
     print("| target | measured | goal | |")
     print("|---|---|---|---|")
     for name, value, goal, at_least in table:
@@ -72,7 +71,8 @@ def main() -> None:
         verdict = "met" if short <= 1e-9 else f"short by {100 * short:.1f} points"
         sign = "≥" if at_least else "≤"
         print(f"| {name} | {100 * value:.1f}% | {sign} {100 * goal:.0f}% | {verdict} |")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -262,3 +262,79 @@ def test_paired_runs_pairs_episodes_and_counts_who_got_better(tmp_path: Path, ca
     assert module.main([str(tmp_path / "base"), str(tmp_path / "missing")]) == 2
     with pytest.raises(ValueError, match="twice"):
         module.pair(base + base[:1], new)
+
+
+def _script(name: str):
+    """A script of benchmarks/ as a module (they import their neighbours by name)."""
+    import importlib.util
+
+    folder = Path(__file__).parents[1] / "benchmarks"
+    sys.path.insert(0, str(folder))
+    try:
+        spec = importlib.util.spec_from_file_location(name, folder / f"{name}.py")
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(folder))
+    return module
+
+
+def test_people_avoidable_finds_an_escape_only_where_there_is_room_and_time() -> None:
+    import numpy as np
+
+    from lim2n.envs.robot import RobotConfig
+
+    module = _script("people_avoidable")
+    robot = RobotConfig()
+
+    def record(scan: np.ndarray) -> list[dict]:
+        # A robot standing at the origin; a person walking at it along x at 1 m/s, who
+        # touches it at step 16 (2 m - 1.6 m < the 0.45 m of the two bodies).
+        return [
+            {"pose": (0.0, 0.0, 0.0), "vel": (0.0, 0.0, 0.0), "pr": np.array([0.25]),
+             "pxy": np.array([[2.0 - 0.1 * k, 0.0]]), "pv": np.array([[-1.0, 0.0]]), "scan": scan}
+            for k in range(17)
+        ]  # fmt: skip
+
+    free = record(np.zeros((0, 2)))
+    # 1.6 s ahead a held turn gets the robot out of the way; 1 s is too late from a stand.
+    assert module.escapes(free, 16, 16, robot, 0.1) == {"held": True, "changed": True}
+    assert module.escapes(free, 16, 10, robot, 0.1) == {"held": False, "changed": False}
+    # Boxed in by a ring of scan points 0.1 m off its body, it has nowhere to go.
+    angles = np.linspace(0.0, 2 * np.pi, 72, endpoint=False)
+    ring = 0.3 * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    assert module.escapes(record(ring), 16, 16, robot, 0.1) == {"held": False, "changed": False}
+
+
+def test_targets_says_which_issue_20_target_is_met_and_by_how_much(tmp_path: Path, capsys) -> None:
+    module = _script("targets")
+
+    def cell(success: float, people: float = 0.0, episodes: int = 100) -> dict:
+        return {"success_rate": success, "collision": 1 - success, "alpha": 0.0, "beta": 0.0,
+                "gamma": 0.0, "collision_pedestrian": people, "episodes": episodes}  # fmt: skip
+
+    def summary(scenarios: dict[str, float]) -> dict:
+        out: dict = {"per_map": {}}
+        for sc, success in scenarios.items():
+            tests = {"follow": cell(success - 0.1), "guide": cell(success)}
+            out[sc] = {"lim2n": {**cell(success, people=0.04), "per_test": tests}}
+            for m in ("apartment", "doorway_flat", "l_flat", "studio"):
+                out["per_map"].setdefault(m, {})[sc] = {"lim2n": cell(success)}
+        return out
+
+    (tmp_path / "static.json").write_text(json.dumps(summary({"static": 0.97})))
+    (tmp_path / "people.json").write_text(json.dumps(summary({"pedestrian": 0.9, "crowd": 0.6})))
+    args = ["--static", str(tmp_path / "static.json"), "--people", str(tmp_path / "people.json")]
+    assert module.main(args) == 0
+    out = capsys.readouterr().out
+    assert "| unseen maps, Static: success | 97.0% | ≥ 90% | met |" in out
+    assert "| unseen maps, Static: collisions | 3.0% | ≤ 5% | met |" in out
+    assert "| Crowd: success | 60.0% | ≥ 85% | short by 25.0 points |" in out
+    assert "| Pedestrian: collisions with people | 4.0% | ≤ 5% | met |" in out
+    assert "| following, Pedestrian | 80.0% | ≥ 90% | short by 10.0 points |" in out
+    assert "| guiding, Static | 97.0% | ≥ 90% | met |" in out
+    # The Static run given as --people has no Pedestrian: named, exit status 2.
+    assert module.main(["--static", args[1], "--people", args[1]]) == 2
+    assert "lacks 'pedestrian'" in capsys.readouterr().err
+    assert module.main(["--static", str(tmp_path / "missing.json"), "--people", args[3]]) == 2

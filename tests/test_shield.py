@@ -418,3 +418,18 @@ def test_stand_last_turns_a_creeping_robot_aside_at_the_slowest_turn_speed():
     command, did = monitor(creep, person, still, velocity=(0.0, 0.0, 0.0))
     assert did == "turned" and command[0] == pytest.approx(0.25 * ROBOT.v_max)
     assert command[2] < 0.0
+
+
+def test_predict_takes_a_command_per_step():
+    held = np.array([[0.6, 0.0, 0.0], [0.3, 0.0, 1.0]])
+    steps = 12
+    same = predict(
+        ROBOT, (1.0, 2.0, 0.5), (0.2, 0.0, 0.0), np.repeat(held[:, None], steps, 1), steps, 0.1
+    )
+    assert np.allclose(same, predict(ROBOT, (1.0, 2.0, 0.5), (0.2, 0.0, 0.0), held, steps, 0.1))
+    # A plan that changes half way follows the first command up to the change, then parts.
+    plan = np.repeat(held[:1, None], steps, 1)
+    plan[0, 6:] = (0.0, 0.0, 1.5)
+    path = predict(ROBOT, (0.0, 0.0, 0.0), (0.6, 0.0, 0.0), plan, steps, 0.1)[0]
+    straight = predict(ROBOT, (0.0, 0.0, 0.0), (0.6, 0.0, 0.0), held[:1], steps, 0.1)[0]
+    assert np.allclose(path[:6], straight[:6]) and not np.allclose(path[6:], straight[6:])

@@ -41,7 +41,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
@@ -80,20 +80,6 @@ class ShieldConfig:
     a halt beside a person who waits for the robot (a guided VIP stands while the robot is
     near) is kept for ever. Tuned on the evaluation homes (docs/training.md, "The people
     monitor"). A run config written before it has no such key and loads with this default."""
-    spin: bool = False
-    """Among the steps aside, turning on the spot (speed 0) at each of ``turns``: a robot
-    that faces a person at arm's length can only turn away before it drives away."""
-    fallback: Literal["gap", "time"] = "gap"
-    """What the monitor drives where no plan keeps ``margin`` (3. in the module's doc):
-    ``gap``, the plan with the largest smallest predicted gap; ``time``, the plan whose
-    predicted contact comes latest (none best), and between those the one that keeps most of
-    the margin over the horizon. Inside the margin already, every plan's smallest gap is
-    about today's, so ``gap`` keeps the robot where it is; ``time`` steps out of it."""
-    then: tuple[float, ...] = ()
-    """Speed scales of ``v_max`` of the follow-ups a step aside may change to half way
-    through the horizon (each on a full turn either way and straight; with ``reverse``, a
-    step back too): a step aside keeps the margins when held, or when held for half the
-    horizon and followed by one of these. Empty: held for the whole horizon."""
 
     def __post_init__(self) -> None:
         validate(self, "shield", recursive=False)
@@ -114,20 +100,8 @@ class ShieldConfig:
                 f"shield.turns: give fractions of robot.w_max in [-1, 1], e.g. [0.5, -0.5]; "
                 f"got {list(self.turns)}"
             )
-        if self.fallback not in ("gap", "time"):
-            raise ConfigError(
-                f"shield.fallback: 'gap' or 'time' (what to drive where no plan keeps the "
-                f"margin); got {self.fallback!r}"
-            )
-        then = _numbers("shield.then", self.then, "[0.0, 1.0]")
-        if any(not 0.0 <= v <= 1.0 for v in then):
-            raise ConfigError(
-                f"shield.then: give speed scales of robot.v_max in [0, 1], e.g. [0.0, 1.0]; "
-                f"got {list(self.then)}"
-            )
         object.__setattr__(self, "scales", scales)
         object.__setattr__(self, "turns", turns)
-        object.__setattr__(self, "then", then)
 
 
 def reverse_problem(cfg: ShieldConfig, robot: RobotConfig, fov: float) -> str:
@@ -173,10 +147,6 @@ def candidates(
     rows = [(s * vx, s * vy, w) for s in cfg.scales]
     rows += [(s * robot.v_max, 0.0, t * robot.w_max) for t in cfg.turns for s in moving]
     scales = list(cfg.scales) + [s for _ in cfg.turns for s in moving]
-    if cfg.spin:
-        spins = [t for t in cfg.turns if t != 0.0]
-        rows += [(0.0, 0.0, t * robot.w_max) for t in spins]
-        scales += [0.0] * len(spins)
     if cfg.reverse > 0.0:
         back = [(t * robot.w_max, s) for t in (cfg.turns or (0.0,)) for s in moving]
         rows += [(-s * cfg.reverse, 0.0, w_t) for w_t, s in back]
@@ -280,30 +250,13 @@ def shield_command(
     first = clear[:mine] & ((scale[:mine] > 0.0) | (not cfg.stand_last))
     if first.any():
         return _pick(cands, int(np.flatnonzero(first)[0]), mine, scale)
-    # Only a step aside can keep the margin. Each is a plan held over the horizon, or (with
-    # ``then``) held for half of it and then changed to a follow-up: the robot re-plans each
-    # step, so a turn that only a later change makes safe is safe (a unicycle must turn
-    # away from a person before it can drive away).
-    owner = np.arange(len(cands))
-    if cfg.then and len(cands) > mine:
-        later = _follow_ups(cfg, robot)
-        switch = max(1, steps // 2)
-        aside = len(cands) - mine
-        plan = np.empty((aside, len(later), steps, 3))
-        plan[:, :, :switch] = cands[mine:, None, None, :]
-        plan[:, :, switch:] = later[None, :, None, :]
-        two = predict(robot, pose, velocity, plan.reshape(-1, steps, 3), steps, dt)
-        path = np.concatenate([path, two])
-        gaps = np.concatenate([gaps, _person_gaps(two, people, reach)])
-        owner = np.concatenate([owner, np.repeat(np.arange(mine, len(cands)), len(later))])
-    # The policy answers for the walls on its own turn rate; a step aside keeps wall_margin.
-    wall_ok = np.ones(len(path), dtype=bool)
+    # Only a turn aside can keep the margin: check those against the scan (the policy
+    # answers for the walls on its own turn rate).
+    wall_ok = np.ones(len(cands), dtype=bool)
     pts = np.asarray(scan_xy, np.float64).reshape(-1, 2)
-    mover = owner >= mine
-    if len(pts) and mover.any():
-        wall_ok[mover] = _wall_gaps(path[mover], pts) - robot.radius >= cfg.wall_margin
-    row_safe = wall_ok & (gaps.min(axis=1) >= cfg.margin)
-    safe = np.unique(owner[row_safe])
+    if len(pts) and len(cands) > mine:
+        wall_ok[mine:] = _wall_gaps(path[mine:], pts) - robot.radius >= cfg.wall_margin
+    safe = np.flatnonzero(clear & wall_ok)
     # Backing up is the last resort: behind the robot the policy has no say.
     if (scale[safe] >= 0.0).any():
         safe = safe[scale[safe] >= 0.0]
@@ -325,11 +278,7 @@ def shield_command(
         index = int(safe[np.argmin(off)])
     else:
         pool = np.flatnonzero(wall_ok)
-        if cfg.fallback == "gap":
-            best = pool[np.argmax(gaps[pool].min(axis=1))]
-        else:
-            best = pool[_latest_contact(gaps[pool], cfg.margin)]
-        index = int(owner[best])
+        index = int(pool[np.argmax(gaps[pool].min(axis=1))])
     return _pick(cands, index, mine, scale)
 
 
@@ -346,27 +295,6 @@ def _wall_gaps(path: FloatArray, pts: FloatArray) -> FloatArray:
     flat = path.reshape(-1, 2)
     near = np.hypot(flat[:, None, 0] - pts[None, :, 0], flat[:, None, 1] - pts[None, :, 1])
     return np.asarray(near.min(axis=1).reshape(path.shape[0], -1).min(axis=1))
-
-
-def _follow_ups(cfg: ShieldConfig, robot: RobotConfig) -> FloatArray:
-    """The commands ``cfg.then`` names, rows ``(vx, 0, w)``: each of ``cfg.then``'s speed
-    scales of ``v_max`` (and of ``-cfg.reverse`` with backing up) on a full turn either way
-    and straight."""
-    rows = [(s * robot.v_max, 0.0, t * robot.w_max) for s in cfg.then for t in (-1.0, 0.0, 1.0)]
-    if cfg.reverse > 0.0:
-        rows += [(-cfg.reverse, 0.0, t * robot.w_max) for t in (-1.0, 0.0, 1.0)]
-    return np.array(rows, dtype=np.float64)
-
-
-def _latest_contact(gaps: FloatArray, margin: float) -> int:
-    """The row of ``gaps`` (plans, steps: the predicted gap to the nearest person) whose
-    first predicted contact (gap below 0) comes latest, none best; between equals the one
-    that keeps most of ``margin``, summed over the steps (it steps out of the margin
-    soonest)."""
-    touch = gaps < 0.0
-    first = np.where(touch.any(axis=1), np.argmax(touch, axis=1), gaps.shape[1])
-    kept = np.minimum(gaps, margin).sum(axis=1)
-    return int(np.lexsort((-kept, -first))[0])
 
 
 def _pick(
