@@ -13,7 +13,8 @@ the tallies, with the wall collisions that came within 15 steps of the monitor a
 ``--benchmark SCENARIO MAP TEST --seed K`` instead traces one episode of Benchmark v2 as
 ``evaluate.py`` runs it for ``lim2n`` (what the parser makes of the test, the monitor on
 unless ``--set shield.enabled=false``), every ``--every`` steps: the robot's pose and speed,
-the VIP's position and distance, g^t, the action and what the monitor did. For reading a
+the VIP's position and distance (in following and guiding), g^t, the nearest person's
+position, speed and body-to-body gap, the action and what the monitor did. For reading a
 failure after a benchmark run, not for choosing settings.
 """
 
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 from collections import Counter
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -43,6 +45,18 @@ def outcome(info: dict, truncated: bool) -> str:
     if info.get("collision"):
         return "wall"
     return "timeout" if truncated else "failed"
+
+
+def nearest(u: Any) -> str:
+    """The person nearest the robot of env ``u``: position, speed and body-to-body gap."""
+    people = np.asarray(u.crowd.positions, np.float64).reshape(-1, 2)
+    if not len(people):
+        return ""
+    d = np.hypot(*(people - np.asarray(u.robot.pose[:2])).T)
+    i = int(np.argmin(d))
+    gap = d[i] - u.robot.config.radius - float(np.asarray(u.crowd.radii)[i])
+    speed = float(np.hypot(*np.asarray(u.crowd.velocities)[i]))
+    return f"nearest ({people[i, 0]:5.2f}, {people[i, 1]:5.2f}) {speed:4.2f} m/s gap {gap:5.2f}  "
 
 
 def benchmark_trace(
@@ -73,12 +87,14 @@ def benchmark_trace(
         obs, _, terminated, truncated, info = env.step(action)
         if k % every == 0 or terminated or truncated:
             x, y, theta = u.robot.pose
-            vip = u.task.vip_position()
             tx, ty = u.task.target
+            where = f"robot ({x:5.2f}, {y:5.2f}, {theta:+5.2f}) v {u.robot.v:4.2f}  "
+            if u.task.vip_slot >= 0:
+                vip = u.task.vip_position()
+                where += f"vip ({vip[0]:5.2f}, {vip[1]:5.2f}) d {info['vip_distance']:4.2f}  "
+            where += f"g^t ({tx:5.2f}, {ty:5.2f})  "
             print(
-                f"{k:4d} robot ({x:5.2f}, {y:5.2f}, {theta:+5.2f}) v {u.robot.v:4.2f}  "
-                f"vip ({vip[0]:5.2f}, {vip[1]:5.2f}) d {info['vip_distance']:4.2f}  "
-                f"g^t ({tx:5.2f}, {ty:5.2f})  action [{', '.join(f'{a:+.2f}' for a in action)}]  "
+                f"{k:4d} {where}{nearest(u)}action [{', '.join(f'{a:+.2f}' for a in action)}]  "
                 f"{info.get('shield') or '-'}",
                 flush=True,
             )

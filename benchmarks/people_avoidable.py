@@ -163,6 +163,7 @@ def main() -> None:
     )
     tally: Counter[str] = Counter()
     errors: dict[int, list[float]] = {10: [], 20: []}
+    stretches: list[float] = []
     for e in hits:
         sc = Scenario.load(args.scenario, e["map"])
         test = sc.test(e["test"])
@@ -185,6 +186,10 @@ def main() -> None:
             ((x.get("shield") or "-")[0] if x["kept"] else "X") for x in rec[max(0, c - 29) :]
         )
         tally["no command kept the margin in the last 1 s"] += "X" in did[-10:]
+        tally["nor for the whole last 3 s"] += did == "X" * 30
+        # The unbroken stretch before the contact in which nothing kept the margin.
+        stretch = next((k for k in range(c, -1, -1) if rec[k]["kept"]), -1)
+        stretches.append((c - stretch) * dt)
         where = rec[c]["pxy"]
         hit = int(np.argmin(np.hypot(*(where - np.asarray(rec[c]["pose"][:2])).T)))
         err = {}
@@ -209,6 +214,11 @@ def main() -> None:
             flush=True,
         )
     print(", ".join(f"{k}: {v}" for k, v in tally.items()))
+    if stretches:
+        print(
+            f"the last stretch in which no command kept the margin, up to the contact: median "
+            f"{statistics.median(stretches):.1f} s, shortest {min(stretches):.1f} s"
+        )
     for lead, v in errors.items():
         if v:
             print(
