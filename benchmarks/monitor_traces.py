@@ -13,7 +13,7 @@ the tallies, with the wall collisions that came within 15 steps of the monitor a
 ``--benchmark SCENARIO MAP TEST --seed K`` instead traces one episode of Benchmark v2 as
 ``evaluate.py`` runs it for ``lim2n`` (what the parser makes of the test, the monitor on
 unless ``--set shield.enabled=false``), every ``--every`` steps: the robot's pose and speed,
-the VIP's position and distance (in following and guiding), g^t, the nearest person's
+the VIP's position and distance (in following and guiding), g^t, the nearest other person's
 position, speed and body-to-body gap, the action and what the monitor did. For reading a
 failure after a benchmark run, not for choosing settings.
 """
@@ -48,11 +48,14 @@ def outcome(info: dict, truncated: bool) -> str:
 
 
 def nearest(u: Any) -> str:
-    """The person nearest the robot of env ``u``: position, speed and body-to-body gap."""
+    """The person nearest the robot of env ``u`` but the VIP (printed apart): position,
+    speed and body-to-body gap."""
     people = np.asarray(u.crowd.positions, np.float64).reshape(-1, 2)
-    if not len(people):
-        return ""
     d = np.hypot(*(people - np.asarray(u.robot.pose[:2])).T)
+    if u.task.vip_slot >= 0:
+        d[u.task.vip_slot] = np.inf
+    if not np.isfinite(d).any():
+        return ""
     i = int(np.argmin(d))
     gap = d[i] - u.robot.config.radius - float(np.asarray(u.crowd.radii)[i])
     speed = float(np.hypot(*np.asarray(u.crowd.velocities)[i]))

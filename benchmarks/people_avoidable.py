@@ -1,4 +1,4 @@
-"""Could the robot have kept off the person who hit it? A benchmark run's collisions, replayed.
+"""Replay a benchmark run's collisions with people, and say whether the robot could have kept clear.
 
 Run: ``python benchmarks/people_avoidable.py OUT [--scenario crowd] [--seeds 5] [--env
 KEY=VALUE]`` with OUT a folder that ``python evaluate.py --out OUT --method lim2n --env
@@ -9,18 +9,21 @@ an episode that does not end the same way is counted and skipped), recording eve
 For each collision it prints, and then tallies:
 
 - what the people monitor did over the last 3 s: ``-`` let the policy's command through,
-  ``s`` slowed it, ``t`` turned aside, ``b`` backed up, ``X`` no command it weighs kept
-  ``shield.margin`` to everyone in its constant-velocity prediction (it then drives the
-  command with the largest predicted gap);
+  ``s`` slowed it, ``t`` turned aside, ``b`` backed up, ``X`` none of the commands it weighs
+  kept ``shield.margin`` to everyone in its constant-velocity prediction and (for a turn
+  aside) ``shield.wall_margin`` to the scan, so it drove the one with the largest predicted
+  gap;
 - how far the person who was hit ended from where the monitor predicted them 1 s and 2 s
   before (constant velocity);
 - whether, from 1, 2 and 3 s before the contact, some command the robot can drive
   (``v`` in 0, 1/4 .. 1 of ``v_max`` and ``w`` in -1, -1/2 .. 1 of ``w_max``), held, or
   changed once half way, keeps every body clear (gap above 0) of the people's *recorded*
-  paths (extrapolated at their last velocity for 1 s past the contact) and of the scan
-  points of that moment. The recorded paths are the people's answer to what the robot
-  really did; their model would have reacted to another path, so this says whether the
-  contact was physically avoidable, not what a monitor could have known.
+  paths (extrapolated at their last velocity for 1 s past the contact) and of the points of
+  that moment's merged scan that are not on a person (walls, furniture and the told
+  constraints, which the robot must keep out of too). The recorded paths are the people's
+  answer to what the robot really did; their model would have reacted to another path, so
+  this says whether the contact was physically avoidable, not what a monitor could have
+  known. The scan sees only what is in view, so walls hidden from it do not count.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ import itertools
 import json
 import statistics
 from collections import Counter
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -39,10 +43,22 @@ import lim2n  # noqa: F401  (registers the envs)
 from lim2n.bench.runner import _episode_env, method_policy, told_options
 from lim2n.envs.robot import RobotConfig
 from lim2n.envs.scenarios import Scenario
-from lim2n.envs.shield import predict, scan_points, shield_state
+from lim2n.envs.shield import _person_gaps, _wall_gaps, predict, scan_points, shield_state
 
-LEADS = (10, 20, 30)  # steps before the contact the escape search starts from
-TAIL = 10  # steps past the contact an escape must stay clear
+LEADS = (1.0, 2.0, 3.0)  # s before the contact the escape search starts from
+TAIL = 1.0  # s past the contact an escape must stay clear
+ERRORS = (1.0, 2.0)  # s ahead of the contact the monitor's guess of the person is checked
+WINDOW = 3.0  # s of the monitor's doings printed before each contact
+
+
+@dataclass
+class Replay:
+    """One episode played again: every step's record, and how it ended."""
+
+    rec: list[dict[str, Any]]
+    info: dict[str, Any]
+    robot: RobotConfig
+    dt: float
 
 
 def commands(robot: RobotConfig) -> np.ndarray:
@@ -56,19 +72,14 @@ def commands(robot: RobotConfig) -> np.ndarray:
 
 def escapes(rec: list[dict[str, Any]], c: int, lead: int, robot: RobotConfig, dt: float) -> dict:
     """From step ``c - lead``: does a held command, or one changed once half way, keep clear
-    of the recorded people (to ``TAIL`` steps past ``c``) and of that step's scan?"""
+    of the recorded people (to ``TAIL`` s past ``c``) and of that step's walls?"""
     start = rec[c - lead]
-    steps = lead + TAIL
-    n = len(start["pxy"])
-    people = []
-    for k in range(c - lead + 1, c - lead + 1 + steps):
-        if k < len(rec) and len(rec[k]["pxy"]) == n:
-            people.append(rec[k]["pxy"])
-        else:  # past the record: the people walk on at their last velocity
-            last = rec[min(k, len(rec) - 1)]
-            over = k - min(k, len(rec) - 1)
-            people.append(last["pxy"] + over * dt * last["pv"])
-    crowd = np.array(people)  # (k, n, 2)
+    steps = lead + max(1, round(TAIL / dt))
+    last = rec[-1]
+    people = [
+        rec[k]["pxy"] if k < len(rec) else last["pxy"] + (k - len(rec) + 1) * dt * last["pv"]
+        for k in range(c - lead + 1, c - lead + 1 + steps)
+    ]  # past the record the people walk on at their last velocity
     cmds = commands(robot)
     half = lead // 2
     pairs = list(itertools.product(range(len(cmds)), repeat=2))
@@ -76,23 +87,15 @@ def escapes(rec: list[dict[str, Any]], c: int, lead: int, robot: RobotConfig, dt
     for i, (a, b) in enumerate(pairs):
         plan[i, :half], plan[i, half:] = cmds[a], cmds[b]
     path = predict(robot, start["pose"], start["vel"], plan, steps, dt)
-    dx = path[:, :, None, 0] - crowd[None, :, :, 0]
-    dy = path[:, :, None, 1] - crowd[None, :, :, 1]
-    people_gap = (np.hypot(dx, dy) - (robot.radius + start["pr"])).min(axis=(1, 2))
-    pts = start["scan"]
-    if len(pts):
-        flat = path.reshape(-1, 2)
-        near = np.hypot(flat[:, None, 0] - pts[None, :, 0], flat[:, None, 1] - pts[None, :, 1])
-        wall_gap = near.min(axis=1).reshape(len(pairs), steps).min(axis=1) - robot.radius
-    else:
-        wall_gap = np.full(len(pairs), np.inf)
-    ok = (people_gap > 0.0) & (wall_gap > 0.0)
+    clear = _person_gaps(path, np.array(people), robot.radius + start["pr"]).min(axis=1) > 0.0
+    if len(start["walls"]):
+        clear &= _wall_gaps(path, start["walls"]) - robot.radius > 0.0
     held = np.array([a == b for a, b in pairs])
-    return {"held": bool(ok[held].any()), "changed": bool(ok.any())}
+    return {"held": bool(clear[held].any()), "changed": bool(clear.any())}
 
 
-def replay(job: dict[str, Any], seed: int, options: dict[str, Any], model: str) -> tuple:
-    """The episode of ``job`` at ``seed``, every step recorded; and its last info."""
+def replay(job: dict[str, Any], seed: int, options: dict[str, Any], model: str) -> Replay:
+    """The episode of ``job`` at ``seed`` driven by ``model``, every step recorded."""
     env, act = _episode_env(job, method_policy("lim2n", model))
     u = env.unwrapped
     cfg, robot, dt = u.config.shield, u.config.robot, u.config.dt
@@ -106,30 +109,33 @@ def replay(job: dict[str, Any], seed: int, options: dict[str, Any], model: str) 
         pxy = np.asarray(crowd.positions, np.float64).reshape(-1, 2)
         pv = np.asarray(crowd.velocities, np.float64).reshape(-1, 2)
         pr = np.asarray(crowd.radii, np.float64).reshape(-1)
+        if rec and len(pxy) != len(rec[0]["pxy"]):
+            raise SystemExit(
+                f"people_avoidable: the head count changed mid-episode ({len(rec[0]['pxy'])} "
+                f"-> {len(pxy)}) in {job['map']} {job['test']} seed {seed}; it assumes a "
+                "fixed crowd, as the benchmark's"
+            )
         kept = True
         if cfg.enabled and len(pxy):
             # The monitor's own answer (a pure function of this state, as the env calls it),
             # and whether it keeps the margin in the monitor's prediction.
             out, _ = shield_state(cfg, u, r.twist(np.asarray(action)), dt)
-            path = predict(robot, r.pose, (r.v, r.vy, r.w), np.array([out]), steps, dt)[0]
+            path = predict(robot, r.pose, (r.v, r.vy, r.w), np.array([out]), steps, dt)
             ahead = pxy[None] + t[:, None, None] * pv[None]
-            d = np.hypot(path[:, None, 0] - ahead[:, :, 0], path[:, None, 1] - ahead[:, :, 1])
-            kept = bool((d - (robot.radius + pr)).min() >= cfg.margin)
+            kept = bool(_person_gaps(path, ahead, robot.radius + pr).min() >= cfg.margin)
+        pts = scan_points(u)
+        if len(pxy) and len(pts):
+            # The scan's hits on people are not walls: the people are checked on their paths.
+            d = np.hypot(pts[:, None, 0] - pxy[None, :, 0], pts[:, None, 1] - pxy[None, :, 1])
+            pts = pts[(d > pr[None, :] + 0.05).all(axis=1)]
         rec.append(
-            {
-                "pose": tuple(r.pose),
-                "vel": (r.v, r.vy, r.w),
-                "pxy": pxy,
-                "pv": pv,
-                "pr": pr,
-                "scan": scan_points(u),
-                "kept": kept,
-            }
-        )
+            {"pose": tuple(r.pose), "vel": (r.v, r.vy, r.w), "pxy": pxy, "pv": pv, "pr": pr,
+             "walls": pts, "kept": kept}
+        )  # fmt: skip
         obs, _, terminated, truncated, info = env.step(action)
         rec[-1]["shield"] = info.get("shield", "")
         if terminated or truncated:
-            return rec, info, robot, dt
+            return Replay(rec, info, robot, dt)
 
 
 def main() -> None:
@@ -162,7 +168,7 @@ def main() -> None:
         f"{args.seeds}); env settings {settings}"
     )
     tally: Counter[str] = Counter()
-    errors: dict[int, list[float]] = {10: [], 20: []}
+    errors: dict[float, list[float]] = {ahead: [] for ahead in ERRORS}
     stretches: list[float] = []
     for e in hits:
         sc = Scenario.load(args.scenario, e["map"])
@@ -176,38 +182,42 @@ def main() -> None:
             "model": args.model,
             "env": list(settings),
         }
-        rec, info, robot, dt = replay(job, int(e["seed"]), options, args.model)
-        if not info.get("collision_pedestrian"):
+        played = replay(job, int(e["seed"]), options, args.model)
+        rec, robot, dt = played.rec, played.robot, played.dt
+        if not played.info.get("collision_pedestrian"):
             tally["replayed differently (skipped)"] += 1
             continue
         tally["collisions"] += 1
         c = len(rec) - 1
+        window, second = round(WINDOW / dt), round(1.0 / dt)
         did = "".join(
-            ((x.get("shield") or "-")[0] if x["kept"] else "X") for x in rec[max(0, c - 29) :]
+            ((x.get("shield") or "-")[0] if x["kept"] else "X")
+            for x in rec[max(0, c + 1 - window) :]
         )
-        tally["no command kept the margin in the last 1 s"] += "X" in did[-10:]
-        tally["nor for the whole last 3 s"] += did == "X" * 30
+        tally["no command kept the margin in the last 1 s"] += "X" in did[-second:]
+        tally[f"nor at any step of the last {WINDOW:g} s"] += did == "X" * window
         # The unbroken stretch before the contact in which nothing kept the margin.
         stretch = next((k for k in range(c, -1, -1) if rec[k]["kept"]), -1)
         stretches.append((c - stretch) * dt)
         where = rec[c]["pxy"]
         hit = int(np.argmin(np.hypot(*(where - np.asarray(rec[c]["pose"][:2])).T)))
         err = {}
-        for lead in errors:
-            if c >= lead and len(rec[c - lead]["pxy"]) == len(where):
-                guess = rec[c - lead]["pxy"][hit] + lead * dt * rec[c - lead]["pv"][hit]
-                err[lead] = float(np.hypot(*(guess - where[hit])))
-                errors[lead].append(err[lead])
-        found = {lead: escapes(rec, c, lead, robot, dt) for lead in LEADS if c >= lead}
+        for ahead in errors:
+            k = c - round(ahead / dt)
+            if k >= 0:
+                guess = rec[k]["pxy"][hit] + (c - k) * dt * rec[k]["pv"][hit]
+                err[ahead] = float(np.hypot(*(guess - where[hit])))
+                errors[ahead].append(err[ahead])
+        found = {s: escapes(rec, c, round(s / dt), robot, dt) for s in LEADS if c >= round(s / dt)}
         for lead, f in found.items():
-            tally[f"from {lead * dt:g} s: avoidable held"] += f["held"]
-            tally[f"from {lead * dt:g} s: avoidable changed once"] += f["changed"]
-            tally[f"from {lead * dt:g} s: episodes"] += 1
+            tally[f"from {lead:g} s: avoidable held"] += f["held"]
+            tally[f"from {lead:g} s: avoidable changed once"] += f["changed"]
+            tally[f"from {lead:g} s: episodes"] += 1
         cells = " ".join(
-            f"{lead * dt:g}s:{'H' if f['held'] else ('C' if f['changed'] else '-')}"
+            f"{lead:g}s:{'H' if f['held'] else ('C' if f['changed'] else '-')}"
             for lead, f in found.items()
         )
-        errs = " ".join(f"{lead * dt:g}s {v:.2f} m" for lead, v in err.items())
+        errs = " ".join(f"{ahead:g}s {v:.2f} m" for ahead, v in err.items())
         print(
             f"{e['map']:13s} {test.id:6s} seed {e['seed']:3d}  {did:30s}  "
             f"error {errs:20s}  escape {cells}",
@@ -219,10 +229,10 @@ def main() -> None:
             f"the last stretch in which no command kept the margin, up to the contact: median "
             f"{statistics.median(stretches):.1f} s, shortest {min(stretches):.1f} s"
         )
-    for lead, v in errors.items():
+    for ahead, v in errors.items():
         if v:
             print(
-                f"the person's distance from the monitor's {lead * dt:g} s prediction: median "
+                f"the person's distance from the monitor's {ahead:g} s prediction: median "
                 f"{statistics.median(v):.2f} m, 90th pct {np.percentile(v, 90):.2f} m"
             )
 

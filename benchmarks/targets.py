@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from seeds_benchmark import figures  # beside this script: the same pooling of the unseen maps
+from seeds_benchmark import UNSEEN, pooled  # beside this script: the same unseen maps
 
 
 def rows(
@@ -25,10 +25,16 @@ def rows(
 ) -> list[tuple[str, float, float, bool]]:
     """(target, figure, goal, whether the figure must be at least the goal) for each of
     issue 20's targets."""
-    s = figures(static, "static", method)
-    out = [("unseen maps, Static: success", s["unseen success"], 0.90, True)]
-    out.append(("unseen maps, Static: collisions", s["unseen collisions"], 0.05, False))
-    out += [(f"unseen maps, Static: {k}", s[k], 0.05, False) for k in ("alpha", "beta", "gamma")]
+    maps = static["per_map"]
+    cells = [maps[m]["static"][method] for m in UNSEEN if m in maps]
+    if not cells:
+        raise KeyError(f"per_map: any of {', '.join(UNSEEN)}")
+    out = [("unseen maps, Static: success", pooled(cells, "success_rate"), 0.90, True)]
+    out.append(("unseen maps, Static: collisions", pooled(cells, "collision"), 0.05, False))
+    out += [
+        (f"unseen maps, Static: {k}", pooled(cells, k), 0.05, False)
+        for k in ("alpha", "beta", "gamma")
+    ]
     for scenario in ("pedestrian", "crowd"):
         cell = people[scenario][method]
         out.append((f"{scenario.capitalize()}: success", cell["success_rate"], 0.85, True))
@@ -36,10 +42,12 @@ def rows(
             (f"{scenario.capitalize()}: collisions with people", cell["collision_pedestrian"],
              0.05, False)
         )  # fmt: skip
-    by = {"Static": figures(vip or static, "static", method)}
-    by |= {sc.capitalize(): figures(people, sc, method) for sc in ("pedestrian", "crowd")}
+    tests = {"Static": (vip or static)["static"][method]["per_test"]}
+    tests |= {sc.capitalize(): people[sc][method]["per_test"] for sc in ("pedestrian", "crowd")}
     for test, verb in (("follow", "following"), ("guide", "guiding")):
-        out += [(f"{verb}, {name}", f[test], 0.90, True) for name, f in by.items()]
+        out += [
+            (f"{verb}, {name}", t[test]["success_rate"], 0.90, True) for name, t in tests.items()
+        ]
     return out
 
 

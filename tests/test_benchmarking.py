@@ -189,14 +189,7 @@ def test_env_settings_reach_every_episode_and_the_report(tmp_path: Path) -> None
 def test_seeds_benchmark_pools_the_unseen_maps_and_sums_up_the_seeds(
     tmp_path: Path, capsys
 ) -> None:
-    import importlib.util
-    import json
-
-    path = Path(__file__).parents[1] / "benchmarks" / "seeds_benchmark.py"
-    spec = importlib.util.spec_from_file_location("seeds_benchmark", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = _script("seeds_benchmark")
 
     def cell(success: float, episodes: int = 100) -> dict:
         rates = {k: 0.0 for _, k, _ in module.COLUMNS}
@@ -223,14 +216,7 @@ def test_seeds_benchmark_pools_the_unseen_maps_and_sums_up_the_seeds(
 
 
 def test_paired_runs_pairs_episodes_and_counts_who_got_better(tmp_path: Path, capsys) -> None:
-    import importlib.util
-    import json
-
-    path = Path(__file__).parents[1] / "benchmarks" / "paired_runs.py"
-    spec = importlib.util.spec_from_file_location("paired_runs", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = _script("paired_runs")
 
     def episode(seed: int, success: bool, people: bool = False, time_s: float = 10.0) -> dict:
         return {
@@ -274,6 +260,7 @@ def _script(name: str):
         spec = importlib.util.spec_from_file_location(name, folder / f"{name}.py")
         assert spec is not None and spec.loader is not None
         module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module  # a dataclass looks its module up there
         spec.loader.exec_module(module)
     finally:
         sys.path.remove(str(folder))
@@ -288,12 +275,13 @@ def test_people_avoidable_finds_an_escape_only_where_there_is_room_and_time() ->
     module = _script("people_avoidable")
     robot = RobotConfig()
 
-    def record(scan: np.ndarray) -> list[dict]:
+    def record(walls: np.ndarray, heading: float = 0.0) -> list[dict]:
         # A robot standing at the origin; a person walking at it along x at 1 m/s, who
         # touches it at step 16 (2 m - 1.6 m < the 0.45 m of the two bodies).
         return [
-            {"pose": (0.0, 0.0, 0.0), "vel": (0.0, 0.0, 0.0), "pr": np.array([0.25]),
-             "pxy": np.array([[2.0 - 0.1 * k, 0.0]]), "pv": np.array([[-1.0, 0.0]]), "scan": scan}
+            {"pose": (0.0, 0.0, heading), "vel": (0.0, 0.0, 0.0), "pr": np.array([0.25]),
+             "pxy": np.array([[2.0 - 0.1 * k, 0.0]]), "pv": np.array([[-1.0, 0.0]]),
+             "walls": walls}
             for k in range(17)
         ]  # fmt: skip
 
@@ -305,6 +293,13 @@ def test_people_avoidable_finds_an_escape_only_where_there_is_room_and_time() ->
     angles = np.linspace(0.0, 2 * np.pi, 72, endpoint=False)
     ring = 0.3 * np.stack([np.cos(angles), np.sin(angles)], axis=1)
     assert module.escapes(record(ring), 16, 16, robot, 0.1) == {"held": False, "changed": False}
+    # Facing a wall 0.8 m to its left at 1 rad: no held command gets clear of both the wall
+    # and the walker, one changed half way does.
+    wall = np.stack([np.linspace(-3.0, 3.0, 121), np.full(121, 0.8)], axis=1)
+    assert module.escapes(record(wall, 1.0), 16, 16, robot, 0.1) == {
+        "held": False,
+        "changed": True,
+    }
 
 
 def test_targets_says_which_issue_20_target_is_met_and_by_how_much(tmp_path: Path, capsys) -> None:
@@ -324,6 +319,7 @@ def test_targets_says_which_issue_20_target_is_met_and_by_how_much(tmp_path: Pat
         return out
 
     (tmp_path / "static.json").write_text(json.dumps(summary({"static": 0.97})))
+    (tmp_path / "vip.json").write_text(json.dumps(summary({"static": 0.5})))
     (tmp_path / "people.json").write_text(json.dumps(summary({"pedestrian": 0.9, "crowd": 0.6})))
     args = ["--static", str(tmp_path / "static.json"), "--people", str(tmp_path / "people.json")]
     assert module.main(args) == 0
@@ -338,3 +334,9 @@ def test_targets_says_which_issue_20_target_is_met_and_by_how_much(tmp_path: Pat
     assert module.main(["--static", args[1], "--people", args[1]]) == 2
     assert "lacks 'pedestrian'" in capsys.readouterr().err
     assert module.main(["--static", str(tmp_path / "missing.json"), "--people", args[3]]) == 2
+    assert "cannot read a summary" in capsys.readouterr().err
+    # --vip replaces Static's following and guiding, and nothing else.
+    assert module.main([*args, "--vip", str(tmp_path / "vip.json")]) == 0
+    out = capsys.readouterr().out
+    assert "| following, Static | 40.0% | ≥ 90% | short by 50.0 points |" in out
+    assert "| unseen maps, Static: success | 97.0% | ≥ 90% | met |" in out

@@ -169,6 +169,15 @@ def predict(
     as the base is."""
     commands = np.asarray(commands, np.float64)
     per_step = commands.ndim == 3
+    if (
+        commands.shape[-1:] != (3,)
+        or commands.ndim not in (2, 3)
+        or (per_step and commands.shape[1] != steps)
+    ):
+        raise ValueError(
+            f"predict: commands must be (c, 3) or (c, {steps}, 3) rows (vx, vy, w), got shape "
+            f"{commands.shape}"
+        )
     n = len(commands)
     x = np.full(n, float(pose[0]))
     y = np.full(n, float(pose[1]))
