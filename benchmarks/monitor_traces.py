@@ -62,6 +62,24 @@ def nearest(u: Any) -> str:
     return f"nearest ({people[i, 0]:5.2f}, {people[i, 1]:5.2f}) {speed:4.2f} m/s gap {gap:5.2f}  "
 
 
+def benchmark_episode(
+    model: str, scenario: str, map_name: str, test_id: str, settings: list[str]
+) -> tuple[Any, Any, dict[str, Any]]:
+    """The env, the ``lim2n`` driver and the reset options of a Benchmark v2 test, exactly
+    as a benchmark worker builds them (what the parser makes of the test; the env with
+    ``settings``)."""
+    from lim2n.bench.runner import _episode_env, method_policy, told_options
+    from lim2n.envs.scenarios import Scenario
+
+    sc = Scenario.load(scenario, map_name)
+    test = sc.test(test_id)
+    options = told_options("lim2n", test, sc.map, "parsed", "rules")
+    job = {"scenario": scenario, "map": sc.map, "test": test.id, "method": "lim2n",
+           "model": model, "env": list(settings)}  # fmt: skip
+    env, act = _episode_env(job, method_policy("lim2n", model))
+    return env, act, options
+
+
 def benchmark_trace(
     model: str,
     scenario: str,
@@ -72,16 +90,9 @@ def benchmark_trace(
     every: int,
 ) -> None:
     """Step by step, one episode of a Benchmark v2 test driven by ``lim2n``."""
-    from lim2n.bench.runner import _episode_env, method_policy, told_options
-    from lim2n.envs.scenarios import Scenario
-
-    sc = Scenario.load(scenario, map_name)
-    test = sc.test(test_id)
-    options = told_options("lim2n", test, sc.map, "parsed", "rules")
-    # The env and driver exactly as a benchmark worker builds them for this test.
-    job = {"scenario": scenario, "map": sc.map, "test": test.id, "method": "lim2n",
-           "model": model, "env": ["shield.enabled=true", *settings]}  # fmt: skip
-    env, act = _episode_env(job, method_policy("lim2n", model))
+    env, act, options = benchmark_episode(
+        model, scenario, map_name, test_id, ["shield.enabled=true", *settings]
+    )
     obs, info = env.reset(seed=seed, options=options)
     u = env.unwrapped
     k = 0

@@ -38,11 +38,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from monitor_traces import benchmark_episode  # beside this script: the benchmark's episode
 
 import lim2n  # noqa: F401  (registers the envs)
-from lim2n.bench.runner import _episode_env, method_policy, told_options
 from lim2n.envs.robot import RobotConfig
-from lim2n.envs.scenarios import Scenario
 from lim2n.envs.shield import _person_gaps, _wall_gaps, predict, scan_points, shield_state
 
 LEADS = (1.0, 2.0, 3.0)  # s before the contact the escape search starts from
@@ -94,9 +93,9 @@ def escapes(rec: list[dict[str, Any]], c: int, lead: int, robot: RobotConfig, dt
     return {"held": bool(clear[held].any()), "changed": bool(clear.any())}
 
 
-def replay(job: dict[str, Any], seed: int, options: dict[str, Any], model: str) -> Replay:
-    """The episode of ``job`` at ``seed`` driven by ``model``, every step recorded."""
-    env, act = _episode_env(job, method_policy("lim2n", model))
+def replay(env: Any, act: Any, seed: int, options: dict[str, Any]) -> Replay:
+    """The episode of ``env`` at ``seed`` with reset ``options``, driven by ``act``, every
+    step recorded."""
     u = env.unwrapped
     cfg, robot, dt = u.config.shield, u.config.robot, u.config.dt
     obs, info = env.reset(seed=seed, options=options)
@@ -112,7 +111,7 @@ def replay(job: dict[str, Any], seed: int, options: dict[str, Any], model: str) 
         if rec and len(pxy) != len(rec[0]["pxy"]):
             raise SystemExit(
                 f"people_avoidable: the head count changed mid-episode ({len(rec[0]['pxy'])} "
-                f"-> {len(pxy)}) in {job['map']} {job['test']} seed {seed}; it assumes a "
+                f"-> {len(pxy)}) at seed {seed}; it assumes a "
                 "fixed crowd, as the benchmark's"
             )
         kept = True
@@ -171,18 +170,10 @@ def main() -> None:
     errors: dict[float, list[float]] = {ahead: [] for ahead in ERRORS}
     stretches: list[float] = []
     for e in hits:
-        sc = Scenario.load(args.scenario, e["map"])
-        test = sc.test(e["test"])
-        options = told_options("lim2n", test, sc.map, "parsed", "rules")
-        job = {
-            "scenario": args.scenario,
-            "map": sc.map,
-            "test": test.id,
-            "method": "lim2n",
-            "model": args.model,
-            "env": list(settings),
-        }
-        played = replay(job, int(e["seed"]), options, args.model)
+        env, act, options = benchmark_episode(
+            args.model, args.scenario, e["map"], str(e["test"]), settings
+        )
+        played = replay(env, act, int(e["seed"]), options)
         rec, robot, dt = played.rec, played.robot, played.dt
         if not played.info.get("collision_pedestrian"):
             tally["replayed differently (skipped)"] += 1
@@ -219,7 +210,7 @@ def main() -> None:
         )
         errs = " ".join(f"{ahead:g}s {v:.2f} m" for ahead, v in err.items())
         print(
-            f"{e['map']:13s} {test.id:6s} seed {e['seed']:3d}  {did:30s}  "
+            f"{e['map']:13s} {e['test']!s:6s} seed {e['seed']:3d}  {did:30s}  "
             f"error {errs:20s}  escape {cells}",
             flush=True,
         )

@@ -146,10 +146,11 @@ def cluster() -> Any:
         f"--ray-client-server-port={client}", "--num-cpus=2", "--include-dashboard=false",
         "--disable-usage-stats",
     ]  # fmt: skip
-    # The cluster's processes get a plain environment, not this test process's. (After the
-    # whole suite, the real llama.cpp server's tests included, the Ray Client server's
-    # per-client process exited at start: in 4 of 4 full runs, never in a run of this file
-    # or of either half of the suite. Not understood; this file's name runs it first.)
+    # The cluster's processes get a plain environment, not this test process's. (In issue
+    # 20's session 6 the Ray Client server's per-client process exited at start in 5 of 6
+    # full runs of the suite, never in a run of this file or of either half of the suite.
+    # Neither this nor the file's name, which runs it before the llama.cpp server's tests,
+    # made it go away for sure; not understood.)
     keep = ("PATH", "HOME", "TMPDIR", "LANG", "LC_ALL", "USER", "VIRTUAL_ENV")
     plain = {k: os.environ[k] for k in keep if k in os.environ}
     subprocess.run(start, check=True, capture_output=True, timeout=180, env=plain)

@@ -253,8 +253,8 @@ def shield_command(
     t = dt * np.arange(1, steps + 1)
     people = people_xy[None] + t[:, None, None] * people_v[None]  # (k, n, 2)
     path = predict(robot, pose, velocity, cands, steps, dt)  # (c, k, 2)
-    gaps = _person_gaps(path, people, reach)  # (c, k): the nearest body at each step
-    clear = gaps.min(axis=1) >= cfg.margin
+    person_gap = _person_gaps(path, people, reach).min(axis=1)  # (c,)
+    clear = person_gap >= cfg.margin
     # With stand_last a halt the monitor would make (scale 0) waits for the turns aside.
     first = clear[:mine] & ((scale[:mine] > 0.0) | (not cfg.stand_last))
     if first.any():
@@ -287,7 +287,7 @@ def shield_command(
         index = int(safe[np.argmin(off)])
     else:
         pool = np.flatnonzero(wall_ok)
-        index = int(pool[np.argmax(gaps[pool].min(axis=1))])
+        index = int(pool[np.argmax(person_gap[pool])])
     return _pick(cands, index, mine, scale)
 
 
