@@ -48,8 +48,12 @@ def connect(address: str, workers: int) -> tuple[Any, bool]:
             )
         else:
             ray.init(address=address, log_to_driver=False)
-    except (ConnectionError, RuntimeError, ValueError) as exc:
-        why = " ".join(str(exc).split())
+    except Exception as exc:  # Ray raises many kinds here (auth, gRPC, version, ...)
+        # A failed ray.init("ray://...") leaves Ray Client mode switched on in this
+        # process: every later ray.init here, even "local", would then fail on an
+        # AssertionError inside Ray. Shutting down switches it off.
+        ray.shutdown()
+        why = " ".join(str(exc).split()) or type(exc).__name__
         if address == "local":
             raise ConnectionError(f"--ray local: Ray did not start here ({why})") from None
         raise ConnectionError(

@@ -176,10 +176,36 @@ def test_a_cluster_gives_the_local_summary_and_resumes(
     assert (tmp_path / "summary.json").read_text() == (local_run / "summary.json").read_text()
 
 
+def _client_server_logs() -> str:
+    """The end of each Ray Client server's stderr in the cluster's session logs: what a
+    per-client server that exited at start said (Ray's own error names only the file)."""
+    logs = Path(os.environ.get("TMPDIR", "/tmp"), "ray", "session_latest", "logs")
+    tails = [f"{f.name}: {f.read_text(errors='replace')[-1500:]}"
+             for f in sorted(logs.glob("ray_client_server*.err"))]  # fmt: skip
+    return "\n".join(tails) or f"no ray_client_server*.err in {logs}"
+
+
 def test_ray_client_gives_the_local_summary(cluster: str, local_run: Path, tmp_path: Path) -> None:
     code, err = evaluate([*SWEEP, "--out", str(tmp_path), "--ray", CLIENT[0]])
-    assert code == 0, err
+    assert code == 0, f"{err}\n{_client_server_logs()}"
     assert (tmp_path / "summary.json").read_text() == (local_run / "summary.json").read_text()
+
+
+def test_a_failed_ray_client_join_leaves_ray_usable_here(cluster: str) -> None:
+    """``ray://`` at the cluster's GCS port (a gRPC server that is not Ray Client) gets a
+    clear error, and Ray still joins the cluster from this process afterwards: a failed Ray
+    Client join used to leave client mode on, so every later ray.init here died on an
+    AssertionError inside Ray (CI, 2026-12-17: three tests failed after one)."""
+    from lim2n.cluster import connect
+
+    with pytest.raises(ConnectionError, match="cannot join a Ray cluster there"):
+        connect(f"ray://{cluster}", workers=1)
+    ray, started = connect(cluster, workers=1)
+    try:
+        assert started and ray.is_initialized()
+        assert ray.get(ray.remote(lambda: 7).remote()) == 7
+    finally:
+        ray.shutdown()
 
 
 def test_a_dead_workers_task_is_retried(cluster: str, tmp_path: Path) -> None:
