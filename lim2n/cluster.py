@@ -9,7 +9,13 @@ from __future__ import annotations
 
 import importlib
 import socket
+import time
 from typing import Any
+
+CLIENT_TRIES = 3
+"""How often a ``ray://`` join is tried when the Ray Client server's process for this
+client fails to start (its message: :data:`CLIENT_SERVER_FAILED`)."""
+CLIENT_SERVER_FAILED = "Starting Ray client server failed"
 
 
 class RemoteError(RuntimeError):
@@ -34,34 +40,47 @@ def connect(address: str, workers: int) -> tuple[Any, bool]:
     if ray.is_initialized():
         return ray, False
     check_address(address)
-    try:
-        if address == "local":
-            ray.init(
-                address="local",
-                num_cpus=workers,
-                include_dashboard=False,
-                log_to_driver=False,
-                # Ray starts its workers at niceness 15: beside any other busy process on
-                # this machine they would get next to no CPU (an import took 20 times as
-                # long here). A local run is the job at hand, as the process pool is.
-                _system_config={"worker_niceness": 0},
-            )
-        else:
-            ray.init(address=address, log_to_driver=False)
-    except Exception as exc:  # Ray raises many kinds here (auth, gRPC, version, ...)
-        # A failed ray.init("ray://...") leaves Ray Client mode switched on in this
-        # process: every later ray.init here, even "local", would then fail on an
-        # AssertionError inside Ray. Shutting down switches it off.
-        ray.shutdown()
-        why = " ".join(str(exc).split()) or type(exc).__name__
-        if address == "local":
-            raise ConnectionError(f"--ray local: Ray did not start here ({why})") from None
-        raise ConnectionError(
-            f"--ray {address}: cannot join a Ray cluster there ({why}); start one (ray start "
-            "--head), check the address and that its Ray version is this one's, or use --ray "
-            "local"
-        ) from None
-    return ray, True
+    tries = CLIENT_TRIES if address.startswith("ray://") else 1
+    for attempt in range(tries):
+        try:
+            _init(ray, address, workers)
+            return ray, True
+        except Exception as exc:  # Ray raises many kinds here (auth, gRPC, version, ...)
+            # A failed ray.init("ray://...") leaves Ray Client mode switched on in this
+            # process: every later ray.init here, even "local", would then fail on an
+            # AssertionError inside Ray. Shutting down switches it off.
+            ray.shutdown()
+            why = " ".join(str(exc).split()) or type(exc).__name__
+            # The Ray Client server starts a fresh server process for each client; on CI
+            # (2026-12-17) that process once exited at start, its cause not recorded. A new
+            # connection gets a new process, so that one failure is tried again.
+            if CLIENT_SERVER_FAILED in why and attempt + 1 < tries:
+                time.sleep(1.0)
+                continue
+            if address == "local":
+                raise ConnectionError(f"--ray local: Ray did not start here ({why})") from None
+            raise ConnectionError(
+                f"--ray {address}: cannot join a Ray cluster there ({why}); start one (ray "
+                "start --head), check the address and that its Ray version is this one's, or "
+                "use --ray local"
+            ) from None
+    raise AssertionError("unreachable: the last try returns or raises")
+
+
+def _init(ray: Any, address: str, workers: int) -> None:
+    if address == "local":
+        ray.init(
+            address="local",
+            num_cpus=workers,
+            include_dashboard=False,
+            log_to_driver=False,
+            # Ray starts its workers at niceness 15: beside any other busy process on this
+            # machine they would get next to no CPU (an import took 20 times as long here).
+            # A local run is the job at hand, as the process pool is.
+            _system_config={"worker_niceness": 0},
+        )
+    else:
+        ray.init(address=address, log_to_driver=False)
 
 
 def check_address(address: str, timeout: float = 5.0) -> None:

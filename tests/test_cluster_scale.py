@@ -112,6 +112,52 @@ def test_ray_addresses_that_cannot_work_are_refused_at_once(tmp_path: Path) -> N
     assert code == 2 and "not an address" in err
 
 
+class FakeRay:
+    """Ray's init and shutdown as connect uses them, failing ``fails`` times first."""
+
+    def __init__(self, fails: int, message: str) -> None:
+        self.fails, self.message, self.inits, self.shutdowns = fails, message, 0, 0
+
+    def is_initialized(self) -> bool:
+        return False
+
+    def init(self, **_: Any) -> None:
+        self.inits += 1
+        if self.inits <= self.fails:
+            raise RuntimeError(self.message)
+
+    def shutdown(self) -> None:
+        self.shutdowns += 1
+
+
+@pytest.mark.parametrize("fails, inits, joined", [(1, 2, True), (5, 3, False)])
+def test_a_client_server_that_fails_at_start_is_tried_again(
+    monkeypatch: pytest.MonkeyPatch, fails: int, inits: int, joined: bool
+) -> None:
+    from lim2n import cluster
+
+    fake = FakeRay(fails, f"Initialization failure from server: {cluster.CLIENT_SERVER_FAILED}.")
+    monkeypatch.setattr(cluster, "import_ray", lambda: fake)
+    monkeypatch.setattr(cluster, "check_address", lambda address: None)
+    monkeypatch.setattr(cluster.time, "sleep", lambda s: None)
+    if joined:
+        assert cluster.connect("ray://h:1", workers=1) == (fake, True)
+    else:
+        with pytest.raises(ConnectionError, match=r"cannot join.*client server failed"):
+            cluster.connect("ray://h:1", workers=1)
+    assert (fake.inits, fake.shutdowns) == (inits, fails if joined else inits)
+    # Another failure, or a cluster's GCS address: tried once.
+    for address, message in (
+        ("ray://h:1", "version mismatch"),
+        ("h:1", cluster.CLIENT_SERVER_FAILED),
+    ):
+        fake = FakeRay(1, message)
+        monkeypatch.setattr(cluster, "import_ray", lambda fake=fake: fake)
+        with pytest.raises(ConnectionError, match=message):
+            cluster.connect(address, workers=1)
+        assert (fake.inits, fake.shutdowns) == (1, 1)
+
+
 def test_ray_local_gives_the_local_summary(local_run: Path, tmp_path: Path) -> None:
     pytest.importorskip("ray")
     code, err = evaluate([*SWEEP, "--out", str(tmp_path), "--ray", "local"])
