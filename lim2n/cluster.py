@@ -14,8 +14,10 @@ from typing import Any
 
 CLIENT_TRIES = 3
 """How often a ``ray://`` join is tried when the Ray Client server's process for this
-client fails to start (its message: :data:`CLIENT_SERVER_FAILED`)."""
-CLIENT_SERVER_FAILED = "Starting Ray client server failed"
+client dies at start (its error names one of :data:`CLIENT_SERVER_DIED`)."""
+CLIENT_SERVER_DIED = ("Starting Ray client server failed", "start_specific_server")
+"""What Ray's error says when that process died: its own message, or a traceback through
+the proxier's start_specific_server (psutil's ZombieProcess, raised on the dead child)."""
 
 
 class RemoteError(RuntimeError):
@@ -51,10 +53,12 @@ def connect(address: str, workers: int) -> tuple[Any, bool]:
             # AssertionError inside Ray. Shutting down switches it off.
             ray.shutdown()
             why = " ".join(str(exc).split()) or type(exc).__name__
-            # The Ray Client server starts a fresh server process for each client; on CI
-            # (2026-12-17) that process once exited at start, its cause not recorded. A new
+            # The Ray Client server forks a server process for each client, and that child
+            # sometimes dies at once: gRPC's poller in the forked, multi-threaded proxier
+            # (ray-project/ray#63202, open; its stderr says "epoll_wait error: Bad file
+            # descriptor"). Here 11 of 60 joins met it, with both cores busy. A new
             # connection gets a new process, so that one failure is tried again.
-            if CLIENT_SERVER_FAILED in why and attempt + 1 < tries:
+            if any(m in why for m in CLIENT_SERVER_DIED) and attempt + 1 < tries:
                 time.sleep(1.0)
                 continue
             if address == "local":

@@ -130,26 +130,38 @@ class FakeRay:
         self.shutdowns += 1
 
 
+DIED = [
+    "Initialization failure from server: Traceback (most recent call last): File "
+    '"proxier.py", line 757, in Datapath raise RuntimeError( RuntimeError: Starting Ray '
+    "client server failed. See ray_client_server_23000.err for detailed logs.",
+    "Initialization failure from server: Traceback (most recent call last): File "
+    '"proxier.py", line 750, in Datapath if not self.proxy_manager.start_specific_server( '
+    '^^^ File "proxier.py", line 387, in start_specific_server cmd = psutil_proc.cmdline() '
+    "psutil.ZombieProcess: PID still exists but it's a zombie (pid=19865)",
+]  # what Ray said here when the per-client server died at start (ray-project/ray#63202)
+
+
+@pytest.mark.parametrize("message", DIED)
 @pytest.mark.parametrize("fails, inits, joined", [(1, 2, True), (5, 3, False)])
-def test_a_client_server_that_fails_at_start_is_tried_again(
-    monkeypatch: pytest.MonkeyPatch, fails: int, inits: int, joined: bool
+def test_a_client_server_that_dies_at_start_is_tried_again(
+    monkeypatch: pytest.MonkeyPatch, message: str, fails: int, inits: int, joined: bool
 ) -> None:
     from lim2n import cluster
 
-    fake = FakeRay(fails, f"Initialization failure from server: {cluster.CLIENT_SERVER_FAILED}.")
+    fake = FakeRay(fails, message)
     monkeypatch.setattr(cluster, "import_ray", lambda: fake)
     monkeypatch.setattr(cluster, "check_address", lambda address: None)
     monkeypatch.setattr(cluster.time, "sleep", lambda s: None)
     if joined:
         assert cluster.connect("ray://h:1", workers=1) == (fake, True)
     else:
-        with pytest.raises(ConnectionError, match=r"cannot join.*client server failed"):
+        with pytest.raises(ConnectionError, match=r"cannot join a Ray cluster there"):
             cluster.connect("ray://h:1", workers=1)
     assert (fake.inits, fake.shutdowns) == (inits, fails if joined else inits)
     # Another failure, or a cluster's GCS address: tried once.
     for address, message in (
         ("ray://h:1", "version mismatch"),
-        ("h:1", cluster.CLIENT_SERVER_FAILED),
+        ("h:1", cluster.CLIENT_SERVER_DIED[0]),
     ):
         fake = FakeRay(1, message)
         monkeypatch.setattr(cluster, "import_ray", lambda fake=fake: fake)

@@ -1,0 +1,98 @@
+"""How often a Ray Client join (``ray://``) fails on a fresh two-CPU cluster here, tried
+once with ``ray.init`` against through :func:`lim2n.cluster.connect` (which tries again
+when the per-client server died at start, ray-project/ray#63202).
+
+Run: ``python benchmarks/ray_client_joins.py [--joins 30] [--busy 2]``. It starts a cluster
+on 127.0.0.1 (``ray start --head``, stopped after), joins it ``--joins`` times each way, one
+task per join, and prints how many joins failed each way, with what. ``--busy N`` keeps N
+spinning processes beside it (the failure is a race, commoner on a loaded machine). It
+refuses to run while another Ray cluster runs here (its ``ray stop`` would end it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import multiprocessing
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from lim2n.cluster import CLIENT_SERVER_DIED, connect  # noqa: E402
+
+
+def spin() -> None:  # a busy core
+    while True:
+        pass
+
+
+def join_raw(ray: object, address: str) -> None:
+    ray.init(address=address, log_to_driver=False)  # type: ignore[attr-defined]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--joins", type=int, default=30, help="joins each way")
+    parser.add_argument("--busy", type=int, default=2, help="spinning processes beside it")
+    args = parser.parse_args()
+    ray_cli = Path(sys.executable).with_name("ray")
+    if not ray_cli.is_file():
+        print("ray_client_joins.py: no ray command beside this python: pip install 'lim2n[ray]'")
+        return 2
+    if Path(os.environ.get("TMPDIR", "/tmp"), "ray", "ray_current_cluster").is_file():
+        print("ray_client_joins.py: a Ray cluster runs on this machine; stop it first (ray stop)")
+        return 2
+    import ray
+
+    with socket.socket() as s, socket.socket() as c:
+        s.bind(("127.0.0.1", 0))
+        c.bind(("127.0.0.1", 0))
+        port, client = s.getsockname()[1], c.getsockname()[1]
+    start = [
+        str(ray_cli), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
+        f"--ray-client-server-port={client}", "--num-cpus=2", "--include-dashboard=false",
+        "--disable-usage-stats",
+    ]  # fmt: skip
+    subprocess.run(start, check=True, capture_output=True)
+    busy = [multiprocessing.Process(target=spin, daemon=True) for _ in range(args.busy)]
+    for p in busy:
+        p.start()
+    address = f"ray://127.0.0.1:{client}"
+    print(f"{args.joins} joins each way at {address}, {args.busy} busy processes beside")
+    try:
+        for way in ("ray.init, once", "lim2n.cluster.connect"):
+            why: collections.Counter[str] = collections.Counter()
+            t0 = time.perf_counter()
+            for _ in range(args.joins):
+                try:
+                    if way == "ray.init, once":
+                        join_raw(ray, address)
+                    else:
+                        connect(address, workers=1)
+                    assert ray.get(ray.remote(lambda: 1).remote()) == 1
+                except Exception as exc:
+                    text = " ".join(str(exc).split())
+                    died = [m for m in CLIENT_SERVER_DIED if m in text]
+                    why[f"server died at start ({died[0]})" if died else text[:120]] += 1
+                finally:
+                    ray.shutdown()
+            wall = time.perf_counter() - t0
+            failed = sum(why.values())
+            print(f"  {way:24s} {args.joins - failed:3d} of {args.joins} joined  ({wall:.0f} s)")
+            for text, n in why.most_common():
+                print(f"    {n:3d} failed: {text}")
+    finally:
+        for p in busy:
+            p.terminate()
+        subprocess.run([str(ray_cli), "stop", "--force"], capture_output=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
