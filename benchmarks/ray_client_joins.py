@@ -1,12 +1,13 @@
-"""How often a Ray Client join (``ray://``) fails on a fresh two-CPU cluster here, tried
-once with ``ray.init`` against through :func:`lim2n.cluster.connect` (which tries again
-when the per-client server died at start, ray-project/ray#63202).
+"""Counts failed Ray Client joins (``ray://``): a bare ``ray.init`` against
+:func:`lim2n.cluster.connect`, which tries a join again when Ray's per-client server died at
+start (ray-project/ray#63202).
 
 Run: ``python benchmarks/ray_client_joins.py [--joins 30] [--busy 2]``. It starts a cluster
 on 127.0.0.1 (``ray start --head``, stopped after), joins it ``--joins`` times each way, one
-task per join, and prints how many joins failed each way, with what. ``--busy N`` keeps N
-spinning processes beside it (the failure is a race, commoner on a loaded machine). It
-refuses to run while another Ray cluster runs here (its ``ray stop`` would end it).
+task per join, and prints how many joins failed each way, with what, and how many tries
+connect made. ``--busy N`` keeps N spinning processes beside it (the failure is a race,
+commoner on a loaded machine). It refuses to run while another Ray cluster runs here (its
+``ray stop`` would end it).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from lim2n import cluster  # noqa: E402
 from lim2n.cluster import CLIENT_SERVER_DIED, connect  # noqa: E402
 
 
@@ -63,6 +65,14 @@ def main() -> int:
     busy = [multiprocessing.Process(target=spin, daemon=True) for _ in range(args.busy)]
     for p in busy:
         p.start()
+    tries = [0]
+    init = cluster._init
+
+    def counted(*a: object) -> None:  # connect's every try, to count the retries
+        tries[0] += 1
+        init(*a)  # type: ignore[arg-type]
+
+    cluster._init = counted  # type: ignore[assignment]
     address = f"ray://127.0.0.1:{client}"
     print(f"{args.joins} joins each way at {address}, {args.busy} busy processes beside")
     try:
@@ -84,7 +94,10 @@ def main() -> int:
                     ray.shutdown()
             wall = time.perf_counter() - t0
             failed = sum(why.values())
-            print(f"  {way:24s} {args.joins - failed:3d} of {args.joins} joined  ({wall:.0f} s)")
+            made = f", {tries[0]} tries" if way != "ray.init, once" else ""
+            print(
+                f"  {way:24s} {args.joins - failed:3d} of {args.joins} joined{made}  ({wall:.0f} s)"
+            )
             for text, n in why.most_common():
                 print(f"    {n:3d} failed: {text}")
     finally:

@@ -7,6 +7,7 @@ module load.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import socket
 import time
@@ -15,9 +16,9 @@ from typing import Any
 CLIENT_TRIES = 3
 """How often a ``ray://`` join is tried when the Ray Client server's process for this
 client dies at start (its error names one of :data:`CLIENT_SERVER_DIED`)."""
-CLIENT_SERVER_DIED = ("Starting Ray client server failed", "start_specific_server")
-"""What Ray's error says when that process died: its own message, or a traceback through
-the proxier's start_specific_server (psutil's ZombieProcess, raised on the dead child)."""
+CLIENT_SERVER_DIED = ("Starting Ray client server failed", "psutil.ZombieProcess")
+"""What Ray's error says when that process died: its own message, or psutil's ZombieProcess,
+raised in the proxier when it reads the dead child's command line."""
 
 
 class RemoteError(RuntimeError):
@@ -51,23 +52,25 @@ def connect(address: str, workers: int) -> tuple[Any, bool]:
             # A failed ray.init("ray://...") leaves Ray Client mode switched on in this
             # process: every later ray.init here, even "local", would then fail on an
             # AssertionError inside Ray. Shutting down switches it off.
-            ray.shutdown()
-            why = " ".join(str(exc).split()) or type(exc).__name__
+            with contextlib.suppress(Exception):  # the init's error is the one to report
+                ray.shutdown()
+            why = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
             # The Ray Client server forks a server process for each client, and that child
             # sometimes dies at once: gRPC's poller in the forked, multi-threaded proxier
             # (ray-project/ray#63202, open; its stderr says "epoll_wait error: Bad file
-            # descriptor"). Here 11 of 60 joins met it, with both cores busy. A new
-            # connection gets a new process, so that one failure is tried again.
+            # descriptor"). A new connection gets a new process, so such a join is tried
+            # again (benchmarks/ray_client_joins.py counts how often). The pause lets the
+            # proxier finish with the dead one.
             if any(m in why for m in CLIENT_SERVER_DIED) and attempt + 1 < tries:
                 time.sleep(1.0)
                 continue
             if address == "local":
-                raise ConnectionError(f"--ray local: Ray did not start here ({why})") from None
+                raise ConnectionError(f"--ray local: Ray did not start here ({why})") from exc
             raise ConnectionError(
                 f"--ray {address}: cannot join a Ray cluster there ({why}); start one (ray "
                 "start --head), check the address and that its Ray version is this one's, or "
                 "use --ray local"
-            ) from None
+            ) from exc
     raise AssertionError("unreachable: the last try returns or raises")
 
 

@@ -8,11 +8,13 @@ import importlib.util
 import io
 import json
 import os
+import re
 import shutil
 import socket
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import pytest
@@ -151,23 +153,32 @@ def test_a_client_server_that_dies_at_start_is_tried_again(
     fake = FakeRay(fails, message)
     monkeypatch.setattr(cluster, "import_ray", lambda: fake)
     monkeypatch.setattr(cluster, "check_address", lambda address: None)
-    monkeypatch.setattr(cluster.time, "sleep", lambda s: None)
+    monkeypatch.setattr(cluster, "time", SimpleNamespace(sleep=lambda s: None))
     if joined:
         assert cluster.connect("ray://h:1", workers=1) == (fake, True)
     else:
         with pytest.raises(ConnectionError, match=r"cannot join a Ray cluster there"):
             cluster.connect("ray://h:1", workers=1)
     assert (fake.inits, fake.shutdowns) == (inits, fails if joined else inits)
-    # Another failure, or a cluster's GCS address: tried once.
-    for address, message in (
-        ("ray://h:1", "version mismatch"),
-        ("h:1", cluster.CLIENT_SERVER_DIED[0]),
-    ):
-        fake = FakeRay(1, message)
-        monkeypatch.setattr(cluster, "import_ray", lambda fake=fake: fake)
-        with pytest.raises(ConnectionError, match=message):
-            cluster.connect(address, workers=1)
-        assert (fake.inits, fake.shutdowns) == (1, 1)
+
+
+@pytest.mark.parametrize(
+    "address, message",
+    [("ray://h:1", "version mismatch"), ("h:1", DIED[0]), ("local", DIED[0])],
+)
+def test_other_join_failures_are_not_tried_again(
+    monkeypatch: pytest.MonkeyPatch, address: str, message: str
+) -> None:
+    """Another failure of a Ray Client join, or any failure joining a cluster's GCS or
+    starting Ray here: reported at once, with what Ray raised."""
+    from lim2n import cluster
+
+    fake = FakeRay(1, message)
+    monkeypatch.setattr(cluster, "import_ray", lambda: fake)
+    monkeypatch.setattr(cluster, "check_address", lambda address: None)
+    with pytest.raises(ConnectionError, match=f"RuntimeError: {re.escape(message)}"):
+        cluster.connect(address, workers=1)
+    assert (fake.inits, fake.shutdowns) == (1, 1)
 
 
 def test_ray_local_gives_the_local_summary(local_run: Path, tmp_path: Path) -> None:
@@ -253,7 +264,8 @@ def test_a_failed_ray_client_join_leaves_ray_usable_here(cluster: str) -> None:
     """``ray://`` at the cluster's GCS port (a gRPC server that is not Ray Client) gets a
     clear error, and Ray still joins the cluster from this process afterwards: a failed Ray
     Client join used to leave client mode on, so every later ray.init here died on an
-    AssertionError inside Ray (CI, 2026-12-17: three tests failed after one)."""
+    AssertionError inside Ray (CI, 2026-12-17: two more tests failed after one). It takes
+    about 30 s: Ray Client's own tries before it gives up."""
     from lim2n.cluster import connect
 
     with pytest.raises(ConnectionError, match="cannot join a Ray cluster there"):
