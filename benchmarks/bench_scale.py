@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import argparse
 import filecmp
-import os
-import socket
 import subprocess
 import sys
 import tempfile
@@ -21,6 +19,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from lim2n.cluster import head_here, ray_runs_here  # noqa: E402
 
 
 def run(argv: list[str]) -> float:
@@ -45,7 +46,7 @@ def main() -> int:
     if not ray_cli.is_file():
         print("bench_scale.py: no ray command beside this python: pip install 'lim2n[ray]'")
         return 2
-    if Path(os.environ.get("TMPDIR", "/tmp"), "ray", "ray_current_cluster").is_file():
+    if ray_runs_here():
         print("bench_scale.py: a Ray cluster runs on this machine; stop it first (ray stop)")
         return 2
     sweep = [
@@ -58,13 +59,7 @@ def main() -> int:
         out = Path(tmp)
         times = {"process pool": run([*sweep, "--out", str(out / "pool")])}
         times["Ray, local runtime"] = run([*sweep, "--out", str(out / "local"), "--ray", "local"])
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            port = s.getsockname()[1]
-        start = [
-            str(ray_cli), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
-            f"--num-cpus={args.workers}", "--include-dashboard=false", "--disable-usage-stats",
-        ]  # fmt: skip
+        start, port, _ = head_here(cpus=args.workers)
         t0 = time.perf_counter()
         subprocess.run(start, check=True, capture_output=True)
         started = time.perf_counter() - t0

@@ -1,6 +1,7 @@
-"""Counts failed Ray Client joins (``ray://``): a bare ``ray.init`` against
-:func:`lim2n.cluster.connect`, which tries a join again when Ray's per-client server died at
-start (ray-project/ray#63202).
+"""Counts failed Ray Client joins (``ray://``): a bare ray.init against lim2n's connect.
+
+:func:`lim2n.cluster.connect` tries a join again when Ray's per-client server died at start
+(ray-project/ray#63202).
 
 Run: ``python benchmarks/ray_client_joins.py [--joins 30] [--busy 2]``. It starts a cluster
 on 127.0.0.1 (``ray start --head``, stopped after), joins it ``--joins`` times each way, one
@@ -15,8 +16,6 @@ from __future__ import annotations
 import argparse
 import collections
 import multiprocessing
-import os
-import socket
 import subprocess
 import sys
 import time
@@ -26,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from lim2n import cluster  # noqa: E402
-from lim2n.cluster import CLIENT_SERVER_DIED, connect  # noqa: E402
+from lim2n.cluster import CLIENT_SERVER_DIED, connect, head_here, ray_runs_here  # noqa: E402
 
 
 def spin() -> None:  # a busy core
@@ -47,20 +46,12 @@ def main() -> int:
     if not ray_cli.is_file():
         print("ray_client_joins.py: no ray command beside this python: pip install 'lim2n[ray]'")
         return 2
-    if Path(os.environ.get("TMPDIR", "/tmp"), "ray", "ray_current_cluster").is_file():
+    if ray_runs_here():
         print("ray_client_joins.py: a Ray cluster runs on this machine; stop it first (ray stop)")
         return 2
     import ray
 
-    with socket.socket() as s, socket.socket() as c:
-        s.bind(("127.0.0.1", 0))
-        c.bind(("127.0.0.1", 0))
-        port, client = s.getsockname()[1], c.getsockname()[1]
-    start = [
-        str(ray_cli), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
-        f"--ray-client-server-port={client}", "--num-cpus=2", "--include-dashboard=false",
-        "--disable-usage-stats",
-    ]  # fmt: skip
+    start, _, client = head_here(cpus=2)
     subprocess.run(start, check=True, capture_output=True)
     busy = [multiprocessing.Process(target=spin, daemon=True) for _ in range(args.busy)]
     for p in busy:

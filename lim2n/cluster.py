@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import contextlib
 import importlib
+import os
 import socket
+import sys
 import time
+from pathlib import Path
 from typing import Any
 
 CLIENT_TRIES = 3
@@ -109,3 +112,24 @@ def check_address(address: str, timeout: float = 5.0) -> None:
             f"--ray {address}: nothing answers there ({exc.strerror or exc}); start the "
             "cluster (ray start --head), check the address, or use --ray local"
         ) from None
+
+
+def head_here(cpus: int) -> tuple[list[str], int, int]:
+    """A one-machine cluster for tests and benchmarks: the ``ray start --head`` command for
+    a head on 127.0.0.1 with ``cpus`` CPUs, its GCS port and its Ray Client port (both free
+    when chosen). Stop it with ``ray stop --force``."""
+    with socket.socket() as s, socket.socket() as c:
+        s.bind(("127.0.0.1", 0))
+        c.bind(("127.0.0.1", 0))
+        port, client = s.getsockname()[1], c.getsockname()[1]
+    start = [
+        str(Path(sys.executable).with_name("ray")), "start", "--head",
+        "--node-ip-address=127.0.0.1", f"--port={port}", f"--ray-client-server-port={client}",
+        f"--num-cpus={cpus}", "--include-dashboard=false", "--disable-usage-stats",
+    ]  # fmt: skip
+    return start, port, client
+
+
+def ray_runs_here() -> bool:
+    """Whether this machine already runs a Ray cluster (a ``ray stop`` would end it too)."""
+    return Path(os.environ.get("TMPDIR", "/tmp"), "ray", "ray_current_cluster").is_file()

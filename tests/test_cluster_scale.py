@@ -192,34 +192,21 @@ CLIENT: list[str] = []
 """The cluster's Ray Client address (``ray://``), once the cluster fixture started it."""
 
 
-def _ray_running() -> bool:
-    """Whether this machine already runs a Ray cluster (``ray stop`` would end it too)."""
-    return Path(os.environ.get("TMPDIR", "/tmp"), "ray", "ray_current_cluster").is_file()
-
-
 @pytest.fixture(scope="module")
 def cluster() -> Any:
     """A real Ray cluster on 127.0.0.1 with 2 CPUs, started and stopped by the test."""
     pytest.importorskip("ray")
+    from lim2n.cluster import head_here, ray_runs_here
+
     ray_cli = Path(sys.executable).with_name("ray")
     if not ray_cli.is_file():
         pytest.skip(f"no ray command beside {sys.executable}")
-    if _ray_running():
+    if ray_runs_here():
         pytest.skip("a Ray cluster already runs on this machine; its ray stop would end it")
-    with socket.socket() as s, socket.socket() as c:
-        s.bind(("127.0.0.1", 0))
-        c.bind(("127.0.0.1", 0))
-        port, client = s.getsockname()[1], c.getsockname()[1]
-    start = [
-        str(ray_cli), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
-        f"--ray-client-server-port={client}", "--num-cpus=2", "--include-dashboard=false",
-        "--disable-usage-stats",
-    ]  # fmt: skip
-    # The cluster's processes get a plain environment, not this test process's. (In issue
-    # 20's session 6 the Ray Client server's per-client process exited at start in 5 of 6
-    # full runs of the suite, never in a run of this file or of either half of the suite.
-    # Neither this nor the file's name, which runs it before the llama.cpp server's tests,
-    # made it go away for sure; not understood.)
+    start, port, client = head_here(cpus=2)
+    # The cluster's processes get a plain environment, not this test process's. (The Ray
+    # Client server's per-client process that sometimes died at start, in issue 20's
+    # session 6 and on CI, is Ray's fork race, ray-project/ray#63202; connect tries again.)
     keep = ("PATH", "HOME", "TMPDIR", "LANG", "LC_ALL", "USER", "VIRTUAL_ENV")
     plain = {k: os.environ[k] for k in keep if k in os.environ}
     subprocess.run(start, check=True, capture_output=True, timeout=180, env=plain)
