@@ -42,7 +42,14 @@ from monitor_traces import benchmark_episode  # beside this script: the benchmar
 
 import lim2n  # noqa: F401  (registers the envs)
 from lim2n.envs.robot import RobotConfig
-from lim2n.envs.shield import _person_gaps, _wall_gaps, predict, scan_points, shield_state
+from lim2n.envs.shield import (
+    _person_gaps,
+    _wall_gaps,
+    people_ahead,
+    predict,
+    scan_points,
+    shield_state,
+)
 
 LEADS = (1.0, 2.0, 3.0)  # s before the contact the escape search starts from
 TAIL = 1.0  # s past the contact an escape must stay clear
@@ -100,8 +107,6 @@ def replay(env: Any, act: Any, seed: int, options: dict[str, Any]) -> Replay:
     cfg, robot, dt = u.config.shield, u.config.robot, u.config.dt
     obs, info = env.reset(seed=seed, options=options)
     rec: list[dict[str, Any]] = []
-    steps = max(1, int(np.ceil(cfg.horizon / dt - 1e-9)))
-    t = dt * np.arange(1, steps + 1)
     while True:
         action = act(obs)
         r, crowd = u.robot, u.crowd
@@ -119,8 +124,8 @@ def replay(env: Any, act: Any, seed: int, options: dict[str, Any]) -> Replay:
             # The monitor's own answer (a pure function of this state, as the env calls it),
             # and whether it keeps the margin in the monitor's prediction.
             out, _ = shield_state(cfg, u, r.twist(np.asarray(action)), dt)
-            path = predict(robot, r.pose, (r.v, r.vy, r.w), np.array([out]), steps, dt)
-            ahead = pxy[None] + t[:, None, None] * pv[None]
+            ahead = people_ahead(cfg.horizon, dt, pxy, pv)
+            path = predict(robot, r.pose, (r.v, r.vy, r.w), np.array([out]), len(ahead), dt)
             kept = bool(_person_gaps(path, ahead, robot.radius + pr).min() >= cfg.margin)
         pts = scan_points(u)
         if len(pxy) and len(pts):

@@ -249,9 +249,8 @@ def shield_command(
         return own, ""
     cands, scale = candidates(cfg, robot, own)
     mine = len(cfg.scales)  # the first rows: the policy's turn rate
-    steps = max(1, math.ceil(cfg.horizon / dt - 1e-9))
-    t = dt * np.arange(1, steps + 1)
-    people = people_xy[None] + t[:, None, None] * people_v[None]  # (k, n, 2)
+    people = people_ahead(cfg.horizon, dt, people_xy, people_v)  # (k, n, 2)
+    steps = len(people)
     path = predict(robot, pose, velocity, cands, steps, dt)  # (c, k, 2)
     person_gap = _person_gaps(path, people, reach).min(axis=1)  # (c,)
     clear = person_gap >= cfg.margin
@@ -289,6 +288,13 @@ def shield_command(
         pool = np.flatnonzero(wall_ok)
         index = int(pool[np.argmax(person_gap[pool])])
     return _pick(cands, index, mine, scale)
+
+
+def people_ahead(horizon: float, dt: float, xy: FloatArray, v: FloatArray) -> FloatArray:
+    """The monitor's guess of the people (k, n, 2): each of ``xy`` (n, 2) walking on at its
+    velocity ``v`` (n, 2), at each step of ``dt`` over ``horizon`` (k steps, at least 1)."""
+    t = dt * np.arange(1, max(1, math.ceil(horizon / dt - 1e-9)) + 1)
+    return np.asarray(xy[None] + t[:, None, None] * v[None])
 
 
 def _person_gaps(path: FloatArray, people: FloatArray, reach: FloatArray) -> FloatArray:
