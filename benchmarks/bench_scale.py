@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from lim2n.cluster import head_here, ray_runs_here  # noqa: E402
+from lim2n.cluster import cannot_start_here, cluster_here  # noqa: E402
 
 
 def run(argv: list[str]) -> float:
@@ -42,12 +42,9 @@ def main() -> int:
     parser.add_argument("--episodes", type=int, default=4, help="per map, scenario, test, method")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    ray_cli = Path(sys.executable).with_name("ray")
-    if not ray_cli.is_file():
-        print("bench_scale.py: no ray command beside this python: pip install 'lim2n[ray]'")
-        return 2
-    if ray_runs_here():
-        print("bench_scale.py: a Ray cluster runs on this machine; stop it first (ray stop)")
+    refused = cannot_start_here()  # before the pool's and the local runtime's runs
+    if refused:
+        print(f"bench_scale.py: {refused}")
         return 2
     sweep = [
         "--map", "apartment", "studio", "--scenario", "static", "pedestrian",
@@ -59,17 +56,12 @@ def main() -> int:
         out = Path(tmp)
         times = {"process pool": run([*sweep, "--out", str(out / "pool")])}
         times["Ray, local runtime"] = run([*sweep, "--out", str(out / "local"), "--ray", "local"])
-        start, port, _ = head_here(cpus=args.workers)
         t0 = time.perf_counter()
-        subprocess.run(start, check=True, capture_output=True)
-        started = time.perf_counter() - t0
-        try:
-            address = f"127.0.0.1:{port}"
+        with cluster_here(cpus=args.workers) as (address, _):
+            started = time.perf_counter() - t0
             times[f"Ray cluster ({args.workers} CPUs)"] = run(
                 [*sweep, "--out", str(out / "cluster"), "--ray", address]
             )
-        finally:
-            subprocess.run([str(ray_cli), "stop", "--force"], capture_output=True)
         base = times["process pool"]
         for (name, wall), folder in zip(times.items(), ("pool", "local", "cluster"), strict=True):
             same = filecmp.cmp(out / "pool" / "summary.json", out / folder / "summary.json", False)

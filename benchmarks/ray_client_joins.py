@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import argparse
 import collections
+import contextlib
 import multiprocessing
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from lim2n import cluster  # noqa: E402
-from lim2n.cluster import CLIENT_SERVER_DIED, connect, head_here, ray_runs_here  # noqa: E402
+from lim2n.cluster import CLIENT_SERVER_DIED, cluster_here, connect  # noqa: E402
 
 
 def spin() -> None:  # a busy core
@@ -42,31 +42,27 @@ def main() -> int:
     parser.add_argument("--joins", type=int, default=30, help="joins each way")
     parser.add_argument("--busy", type=int, default=2, help="spinning processes beside it")
     args = parser.parse_args()
-    ray_cli = Path(sys.executable).with_name("ray")
-    if not ray_cli.is_file():
-        print("ray_client_joins.py: no ray command beside this python: pip install 'lim2n[ray]'")
-        return 2
-    if ray_runs_here():
-        print("ray_client_joins.py: a Ray cluster runs on this machine; stop it first (ray stop)")
-        return 2
     import ray
 
-    start, _, client = head_here(cpus=2)
-    subprocess.run(start, check=True, capture_output=True)
-    busy = [multiprocessing.Process(target=spin, daemon=True) for _ in range(args.busy)]
-    for p in busy:
-        p.start()
-    tries = [0]
-    init = cluster._init
+    with contextlib.ExitStack() as stack:
+        try:
+            _, address = stack.enter_context(cluster_here(cpus=2))
+        except RuntimeError as exc:
+            print(f"ray_client_joins.py: {exc}")
+            return 2
+        busy = [multiprocessing.Process(target=spin, daemon=True) for _ in range(args.busy)]
+        for p in busy:
+            p.start()
+            stack.callback(p.terminate)
+        tries = [0]
+        init = cluster._init
 
-    def counted(*a: object) -> None:  # connect's every try, to count the retries
-        tries[0] += 1
-        init(*a)  # type: ignore[arg-type]
+        def counted(*a: object) -> None:  # connect's every try, to count the retries
+            tries[0] += 1
+            init(*a)  # type: ignore[arg-type]
 
-    cluster._init = counted  # type: ignore[assignment]
-    address = f"ray://127.0.0.1:{client}"
-    print(f"{args.joins} joins each way at {address}, {args.busy} busy processes beside")
-    try:
+        cluster._init = counted  # type: ignore[assignment]
+        print(f"{args.joins} joins each way at {address}, {args.busy} busy processes beside")
         for way in ("ray.init, once", "lim2n.cluster.connect"):
             why: collections.Counter[str] = collections.Counter()
             t0 = time.perf_counter()
@@ -91,10 +87,6 @@ def main() -> int:
             )
             for text, n in why.most_common():
                 print(f"    {n:3d} failed: {text}")
-    finally:
-        for p in busy:
-            p.terminate()
-        subprocess.run([str(ray_cli), "stop", "--force"], capture_output=True)
     return 0
 
 

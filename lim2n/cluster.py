@@ -11,8 +11,10 @@ import contextlib
 import importlib
 import os
 import socket
+import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -47,7 +49,8 @@ def connect(address: str, workers: int) -> tuple[Any, bool]:
         return ray, False
     check_address(address)
     tries = CLIENT_TRIES if address.startswith("ray://") else 1
-    for attempt in range(tries):
+    attempt = 1
+    while True:
         try:
             _init(ray, address, workers)
             return ray, True
@@ -64,7 +67,8 @@ def connect(address: str, workers: int) -> tuple[Any, bool]:
             # descriptor"). A new connection gets a new process, so such a join is tried
             # again (benchmarks/ray_client_joins.py counts how often). The pause lets the
             # proxier finish with the dead one.
-            if any(m in why for m in CLIENT_SERVER_DIED) and attempt + 1 < tries:
+            if any(m in why for m in CLIENT_SERVER_DIED) and attempt < tries:
+                attempt += 1
                 time.sleep(1.0)
                 continue
             if address == "local":
@@ -74,7 +78,6 @@ def connect(address: str, workers: int) -> tuple[Any, bool]:
                 "start --head), check the address and that its Ray version is this one's, or "
                 "use --ray local"
             ) from exc
-    raise AssertionError("unreachable: the last try returns or raises")
 
 
 def _init(ray: Any, address: str, workers: int) -> None:
@@ -114,22 +117,41 @@ def check_address(address: str, timeout: float = 5.0) -> None:
         ) from None
 
 
-def head_here(cpus: int) -> tuple[list[str], int, int]:
-    """A one-machine cluster for tests and benchmarks: the ``ray start --head`` command for
-    a head on 127.0.0.1 with ``cpus`` CPUs, its GCS port and its Ray Client port (both free
-    when chosen). Stop it with ``ray stop --force``."""
+@contextlib.contextmanager
+def cluster_here(
+    cpus: int, env: dict[str, str] | None = None, timeout: float | None = None
+) -> Iterator[tuple[str, str]]:
+    """A Ray cluster on 127.0.0.1 with ``cpus`` CPUs, for tests and benchmarks: started with
+    ``ray start --head`` (its processes with ``env``, if given; each ``ray`` command within
+    ``timeout`` s), stopped with ``ray stop --force`` on leaving. Yields its GCS address
+    ``HOST:PORT`` and its Ray Client address ``ray://HOST:PORT``. A RuntimeError, before
+    anything starts, where no ``ray`` command is beside this Python or a Ray cluster already
+    runs here (that ``ray stop`` would end it too)."""
+    refused = cannot_start_here()
+    if refused:
+        raise RuntimeError(refused)
+    ray_cli = Path(sys.executable).with_name("ray")
     with socket.socket() as s, socket.socket() as c:
         s.bind(("127.0.0.1", 0))
         c.bind(("127.0.0.1", 0))
         port, client = s.getsockname()[1], c.getsockname()[1]
     start = [
-        str(Path(sys.executable).with_name("ray")), "start", "--head",
-        "--node-ip-address=127.0.0.1", f"--port={port}", f"--ray-client-server-port={client}",
-        f"--num-cpus={cpus}", "--include-dashboard=false", "--disable-usage-stats",
+        str(ray_cli), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
+        f"--ray-client-server-port={client}", f"--num-cpus={cpus}",
+        "--include-dashboard=false", "--disable-usage-stats",
     ]  # fmt: skip
-    return start, port, client
+    subprocess.run(start, check=True, capture_output=True, timeout=timeout, env=env)
+    try:
+        yield f"127.0.0.1:{port}", f"ray://127.0.0.1:{client}"
+    finally:
+        stop = [str(ray_cli), "stop", "--force"]
+        subprocess.run(stop, capture_output=True, timeout=timeout, env=env)
 
 
-def ray_runs_here() -> bool:
-    """Whether this machine already runs a Ray cluster (a ``ray stop`` would end it too)."""
-    return Path(os.environ.get("TMPDIR", "/tmp"), "ray", "ray_current_cluster").is_file()
+def cannot_start_here() -> str:
+    """Why :func:`cluster_here` would refuse to start, or "" where it can."""
+    if not Path(sys.executable).with_name("ray").is_file():
+        return f"no ray command beside {sys.executable}: pip install 'lim2n[ray]'"
+    if Path(os.environ.get("TMPDIR", "/tmp"), "ray", "ray_current_cluster").is_file():
+        return "a Ray cluster already runs on this machine; its ray stop would end it"
+    return ""

@@ -11,8 +11,6 @@ import os
 import re
 import shutil
 import socket
-import subprocess
-import sys
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -196,27 +194,20 @@ CLIENT: list[str] = []
 def cluster() -> Any:
     """A real Ray cluster on 127.0.0.1 with 2 CPUs, started and stopped by the test."""
     pytest.importorskip("ray")
-    from lim2n.cluster import head_here, ray_runs_here
+    from lim2n.cluster import cluster_here
 
-    ray_cli = Path(sys.executable).with_name("ray")
-    if not ray_cli.is_file():
-        pytest.skip(f"no ray command beside {sys.executable}")
-    if ray_runs_here():
-        pytest.skip("a Ray cluster already runs on this machine; its ray stop would end it")
-    start, port, client = head_here(cpus=2)
     # The cluster's processes get a plain environment, not this test process's. (The Ray
     # Client server's per-client process that sometimes died at start, in issue 20's
     # session 6 and on CI, is Ray's fork race, ray-project/ray#63202; connect tries again.)
     keep = ("PATH", "HOME", "TMPDIR", "LANG", "LC_ALL", "USER", "VIRTUAL_ENV")
     plain = {k: os.environ[k] for k in keep if k in os.environ}
-    subprocess.run(start, check=True, capture_output=True, timeout=180, env=plain)
-    CLIENT[:] = [f"ray://127.0.0.1:{client}"]
-    try:
-        yield f"127.0.0.1:{port}"
-    finally:
-        subprocess.run(
-            [str(ray_cli), "stop", "--force"], capture_output=True, timeout=180, env=plain
-        )
+    with contextlib.ExitStack() as stack:
+        try:
+            address, client = stack.enter_context(cluster_here(cpus=2, env=plain, timeout=180))
+        except RuntimeError as exc:  # no ray command, or a cluster that ray stop would end
+            pytest.skip(str(exc))
+        CLIENT[:] = [client]
+        yield address
 
 
 def test_a_cluster_gives_the_local_summary_and_resumes(
